@@ -1,0 +1,58 @@
+//! Step 5: the pressure gradient, Eq. (5), and the velocity and position correction
+//!
+//! ⟨∇p⟩_i = (d/n0) Σ_j (p_j − p̂_i)(r_j − r_i) w_ij / |r_j − r_i|²,  p̂_i = min(p_i, min_j p_j),
+//! u'_i = −(Δt/ρ)⟨∇p⟩_i,  u^{n+1}_i = u*_i + u'_i,  r^{n+1}_i = r*_i + Δt u'_i.
+//!
+//! With p̂_i, the minimum over the neighbours within the gradient radius, every pair term pushes
+//! the particles apart, which keeps the arrangement from clumping (Koshizuka & Oka 1996). Only
+//! particles with a pressure (fluid and wall) take part.
+
+use crate::model::Model;
+use crate::neighbours::NeighbourList;
+use crate::operators::gradient;
+use crate::particles::{Kind, VecD};
+use rayon::prelude::*;
+
+/// Corrects u* and r* of the owned fluid particles in place, from the pressures `p` of every
+/// particle given.
+#[allow(clippy::too_many_arguments)]
+pub fn correct<const D: usize>(
+    kind: &[Kind],
+    n_owned: usize,
+    p: &[f64],
+    neighbours: &NeighbourList,
+    m: &Model<D>,
+    dt: f64,
+    velocity: &mut [VecD<D>],
+    position: &mut [VecD<D>],
+) {
+    let k = &m.gradient;
+    let r_star: &[VecD<D>] = position;
+    let du: Vec<VecD<D>> = (0..n_owned)
+        .into_par_iter()
+        .map(|i| {
+            if kind[i] != Kind::Fluid {
+                return VecD::<D>::zeros();
+            }
+            let pi = r_star[i];
+            let mut p_hat = p[i];
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                if kind[j].has_pressure()
+                    && p[j] < p_hat
+                    && (r_star[j] - pi).norm_squared() < k.re * k.re
+                {
+                    p_hat = p[j];
+                }
+            }
+            let g = gradient(i, p_hat, r_star, p, neighbours.of(i), k, |j| {
+                kind[j].has_pressure()
+            });
+            g * (-dt / m.density)
+        })
+        .collect();
+    for (i, d) in du.into_iter().enumerate() {
+        velocity[i] += d;
+        position[i] += d * dt;
+    }
+}

@@ -1,0 +1,42 @@
+//! Step 1, the explicit part: viscosity and gravity give the temporary velocity and position
+//!
+//! u*_i = u_i + Δt (ν ⟨∇²u⟩_i + g),  r*_i = r_i + Δt u*_i,
+//!
+//! with the Laplacian model, Eq. (6), at the velocity radius (re = 4.0 l0). Wall and dummy
+//! particles are at rest and count in the Laplacian, which makes the walls no-slip.
+
+use crate::model::Model;
+use crate::neighbours::NeighbourList;
+use crate::operators::laplacian_vector;
+use crate::particles::{Kind, Particles, VecD};
+use rayon::prelude::*;
+
+/// u* and r* for every particle given (owned and halo; only fluid particles move).
+pub fn predict<const D: usize>(
+    p: &Particles<D>,
+    neighbours: &NeighbourList,
+    m: &Model<D>,
+    dt: f64,
+) -> (Vec<VecD<D>>, Vec<VecD<D>>) {
+    let velocity: Vec<VecD<D>> = (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            if i >= p.n_owned || p.kind[i] != Kind::Fluid {
+                return p.velocity[i];
+            }
+            let lap = laplacian_vector(i, &p.position, &p.velocity, neighbours.of(i), &m.viscous);
+            p.velocity[i] + (lap * m.viscosity + m.gravity) * dt
+        })
+        .collect();
+    let position = (0..p.len())
+        .into_par_iter()
+        .map(|i| {
+            if i < p.n_owned && p.kind[i] == Kind::Fluid {
+                p.position[i] + velocity[i] * dt
+            } else {
+                p.position[i]
+            }
+        })
+        .collect();
+    (velocity, position)
+}

@@ -1,0 +1,100 @@
+//! The numerical model of a case, resolved once before the first step: one [`Kernel`] per
+//! operator (with n0 and λ from the initial lattice), and the physical constants as vectors.
+
+use crate::case::{Case, Collision, Ppe};
+use crate::operators::Kernel;
+use crate::particles::VecD;
+use serde::Serialize;
+
+/// Everything the step needs from the case, in the form it needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model<const D: usize> {
+    /// Initial spacing l0, m.
+    pub l0: f64,
+    /// ρ, kg/m³.
+    pub density: f64,
+    /// ν, m²/s.
+    pub viscosity: f64,
+    /// g, m/s².
+    pub gravity: VecD<D>,
+    /// The viscous Laplacian's kernel (re = 4.0 l0 in the paper).
+    pub viscous: Kernel,
+    /// The number density's kernel, for the PPE source and the free-surface test.
+    pub number_density: Kernel,
+    /// The PPE Laplacian's kernel.
+    pub laplacian: Kernel,
+    /// The pressure gradient's kernel.
+    pub gradient: Kernel,
+    /// Free-surface threshold β.
+    pub beta: f64,
+    /// Courant number.
+    pub courant: f64,
+    /// Δt cap, s.
+    pub dt_max: f64,
+    /// Viscous stability coefficient k: Δt ≤ k l0²/ν.
+    pub viscous_number: f64,
+    /// The collision model.
+    pub collision: Collision,
+    /// The pressure equation's options.
+    pub ppe: Ppe,
+    /// Radius of the one neighbour search per step: the largest kernel radius plus a skin, m.
+    pub search_radius: f64,
+}
+
+/// n0 and λ of one operator, as `mps check` prints them.
+#[derive(Debug, Clone, Serialize)]
+pub struct KernelSummary {
+    /// The operator.
+    pub operator: &'static str,
+    /// re / l0.
+    pub re_over_l0: f64,
+    /// n0.
+    pub n0: f64,
+    /// λ, m².
+    pub lambda: f64,
+}
+
+impl<const D: usize> Model<D> {
+    /// Resolves a validated case.
+    pub fn new(case: &Case) -> Model<D> {
+        assert_eq!(case.dimension, D);
+        let n = &case.numerics;
+        let l0 = n.l0;
+        let k = |re: f64| Kernel::from_lattice::<D>(n.weight, re * l0, l0);
+        Model {
+            l0,
+            density: case.physics.density,
+            viscosity: case.physics.viscosity,
+            gravity: VecD::<D>::from_column_slice(&case.physics.gravity),
+            viscous: k(n.radius.viscosity),
+            number_density: k(n.radius.number_density),
+            laplacian: k(n.radius.laplacian),
+            gradient: k(n.radius.gradient),
+            beta: n.beta,
+            courant: n.courant,
+            dt_max: n.dt_max,
+            viscous_number: n.viscous_number,
+            collision: n.collision,
+            ppe: n.ppe,
+            search_radius: (n.radius.max() + n.neighbour_skin) * l0,
+        }
+    }
+
+    /// n0 and λ of every operator.
+    pub fn kernels(&self) -> Vec<KernelSummary> {
+        [
+            ("viscosity", &self.viscous),
+            ("number_density", &self.number_density),
+            ("laplacian", &self.laplacian),
+            ("gradient", &self.gradient),
+        ]
+        .into_iter()
+        .map(|(operator, k)| KernelSummary {
+            operator,
+            re_over_l0: k.re / self.l0,
+            n0: k.n0,
+            lambda: k.lambda,
+        })
+        .collect()
+    }
+}

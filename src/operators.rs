@@ -1,0 +1,193 @@
+//! The particle interaction models of MPS: number density, gradient, divergence and Laplacian.
+//!
+//! Each model is a weighted sum over the neighbours `j` of particle `i` within an influence
+//! radius `re`, normalised by constants taken from the initial lattice ([`Kernel::from_lattice`]).
+//! They are pure functions of positions and values, so each is tested against what it must give
+//! exactly on a regular lattice.
+
+use crate::particles::VecD;
+use crate::weight::Weight;
+
+/// A weight function at one influence radius, with the lattice constants that normalise it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kernel {
+    /// The weight function.
+    pub weight: Weight,
+    /// The influence radius re, m.
+    pub re: f64,
+    /// The number density of a particle inside the initial lattice, n0 = Σ_j w(|r_j − r_i|).
+    pub n0: f64,
+    /// The Laplacian model's coefficient λ = Σ_j |r_j − r_i|² w / Σ_j w on the initial lattice.
+    pub lambda: f64,
+}
+
+impl Kernel {
+    /// n0 and λ of an interior particle of the square (cubic) lattice of spacing `l0` in `D`
+    /// dimensions, the arrangement the particles start from.
+    ///
+    /// ```
+    /// use mps::{operators::Kernel, weight::Weight};
+    /// // re = 2.1 l0 in 2D reaches the 4 nearest, 4 diagonal and 4 second-nearest neighbours.
+    /// let k = Kernel::from_lattice::<2>(Weight::Standard, 2.1, 1.0);
+    /// let n0 = 4.0 * (2.1 - 1.0) + 4.0 * (2.1 / 2f64.sqrt() - 1.0) + 4.0 * (2.1 / 2.0 - 1.0);
+    /// assert!((k.n0 - n0).abs() < 1e-12);
+    /// ```
+    pub fn from_lattice<const D: usize>(weight: Weight, re: f64, l0: f64) -> Kernel {
+        let reach = (re / l0).ceil() as i64;
+        let mut sum_w = 0.0;
+        let mut sum_r2w = 0.0;
+        let mut k = [-reach; D];
+        loop {
+            let r2: f64 = k.iter().map(|&c| (c as f64 * l0).powi(2)).sum();
+            if r2 > 0.0 {
+                let w = weight.eval(r2.sqrt(), re);
+                sum_w += w;
+                sum_r2w += r2 * w;
+            }
+            // Next lattice offset in [-reach, reach]^D, like an odometer.
+            let mut d = 0;
+            while d < D {
+                k[d] += 1;
+                if k[d] <= reach {
+                    break;
+                }
+                k[d] = -reach;
+                d += 1;
+            }
+            if d == D {
+                break;
+            }
+        }
+        Kernel {
+            weight,
+            re,
+            n0: sum_w,
+            lambda: sum_r2w / sum_w,
+        }
+    }
+
+    /// w(|r|) for a neighbour at offset `r`, or `None` beyond the radius.
+    #[inline]
+    pub fn weight_at<const D: usize>(&self, r: &VecD<D>) -> Option<(f64, f64)> {
+        let r2 = r.norm_squared();
+        if r2 >= self.re * self.re {
+            return None;
+        }
+        Some((self.weight.eval(r2.sqrt(), self.re), r2))
+    }
+}
+
+/// Number density, Eq. (3): n_i = Σ_{j≠i} w(|r_j − r_i|), over neighbours of every kind
+/// (dummy particles count too: they complete the wall particles' number density).
+#[inline]
+pub fn number_density<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    neighbours: &[u32],
+    kernel: &Kernel,
+) -> f64 {
+    let pi = position[i];
+    neighbours
+        .iter()
+        .filter_map(|&j| kernel.weight_at(&(position[j as usize] - pi)))
+        .map(|(w, _)| w)
+        .sum()
+}
+
+/// Gradient model, Eq. (5), with `phi_i` in place of φ_i:
+/// ⟨∇φ⟩_i = (d/n0) Σ_j (φ_j − φ_i) (r_j − r_i) w / |r_j − r_i|².
+///
+/// The pressure gradient passes p̂_i = min_j p_j for `phi_i`, which keeps every pair term
+/// repulsive and so stabilises the particle arrangement (Koshizuka & Oka 1996).
+#[inline]
+pub fn gradient<const D: usize>(
+    i: usize,
+    phi_i: f64,
+    position: &[VecD<D>],
+    phi: &[f64],
+    neighbours: &[u32],
+    kernel: &Kernel,
+    include: impl Fn(usize) -> bool,
+) -> VecD<D> {
+    let pi = position[i];
+    let mut g = VecD::<D>::zeros();
+    for &j in neighbours {
+        let j = j as usize;
+        if !include(j) {
+            continue;
+        }
+        let r = position[j] - pi;
+        if let Some((w, r2)) = kernel.weight_at(&r) {
+            g += r * ((phi[j] - phi_i) * w / r2);
+        }
+    }
+    g * (D as f64 / kernel.n0)
+}
+
+/// Divergence model: ⟨∇·u⟩_i = (d/n0) Σ_j (u_j − u_i)·(r_j − r_i) w / |r_j − r_i|².
+#[inline]
+pub fn divergence<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    u: &[VecD<D>],
+    neighbours: &[u32],
+    kernel: &Kernel,
+    include: impl Fn(usize) -> bool,
+) -> f64 {
+    let pi = position[i];
+    let mut s = 0.0;
+    for &j in neighbours {
+        let j = j as usize;
+        if !include(j) {
+            continue;
+        }
+        let r = position[j] - pi;
+        if let Some((w, r2)) = kernel.weight_at(&r) {
+            s += (u[j] - u[i]).dot(&r) * w / r2;
+        }
+    }
+    s * D as f64 / kernel.n0
+}
+
+/// Laplacian model, Eq. (6), of a scalar: ⟨∇²φ⟩_i = (2d/(n0 λ)) Σ_j (φ_j − φ_i) w.
+#[inline]
+pub fn laplacian<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    phi: &[f64],
+    neighbours: &[u32],
+    kernel: &Kernel,
+    include: impl Fn(usize) -> bool,
+) -> f64 {
+    let pi = position[i];
+    let mut s = 0.0;
+    for &j in neighbours {
+        let j = j as usize;
+        if include(j) {
+            if let Some((w, _)) = kernel.weight_at(&(position[j] - pi)) {
+                s += (phi[j] - phi[i]) * w;
+            }
+        }
+    }
+    s * 2.0 * D as f64 / (kernel.n0 * kernel.lambda)
+}
+
+/// Laplacian model, Eq. (6), of a vector field (the viscous term): component by component.
+#[inline]
+pub fn laplacian_vector<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    u: &[VecD<D>],
+    neighbours: &[u32],
+    kernel: &Kernel,
+) -> VecD<D> {
+    let pi = position[i];
+    let mut s = VecD::<D>::zeros();
+    for &j in neighbours {
+        let j = j as usize;
+        if let Some((w, _)) = kernel.weight_at(&(position[j] - pi)) {
+            s += (u[j] - u[i]) * w;
+        }
+    }
+    s * (2.0 * D as f64 / (kernel.n0 * kernel.lambda))
+}

@@ -1,0 +1,269 @@
+//! Step 4: the pressure Poisson equation (PPE), assembled in Rust as a sparse matrix and solved
+//! by a [`PressureSolver`] (PETSc's KSP, with the user's options).
+//!
+//! The equation is Koshizuka & Oka's, ⟨∇²p⟩_i = −(ρ/Δt²)(n*_i − n0)/n0, with the Laplacian
+//! model Eq. (6), ⟨∇²p⟩_i = (2d/(n0 λ)) Σ_j (p_j − p_i) w_ij. Written as
+//!
+//! Σ_j a_ij (p_i − p_j) + c p_i = b_i,  a_ij = 2d w_ij/(n0 λ),  c = ρα/Δt²,
+//! b_i = γ_r (ρ/Δt²)(n*_i − n0)/n0,
+//!
+//! over the particles that carry an unknown pressure (fluid and wall particles off the free
+//! surface), the matrix is symmetric (w_ij = w_ji) and, once every cluster touches a Dirichlet
+//! particle, positive definite: CG with ICC or BoomerAMG applies. A free-surface neighbour
+//! (p_j = 0) adds a_ij to the diagonal only; dummy particles carry no pressure and do not take
+//! part. γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
+//! (2001); both are off (1 and 0) in the paper's case.
+
+use crate::case::Source;
+use crate::model::Model;
+use crate::neighbours::NeighbourList;
+use crate::particles::{Kind, VecD};
+use crate::sparse::{CsrMatrix, Index};
+use rayon::prelude::*;
+
+/// What a linear solve reports.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SolveStats {
+    /// Krylov iterations.
+    pub iterations: usize,
+    /// Whether the solver converged.
+    pub converged: bool,
+    /// The converged or diverged reason, as the solver names it (e.g. `CONVERGED_RTOL`).
+    pub reason: String,
+    /// The final residual norm the solver reports.
+    pub residual: f64,
+    /// Seconds to build the solver's matrix and set up its preconditioner.
+    pub setup_seconds: f64,
+    /// Seconds in the iterations.
+    pub solve_seconds: f64,
+}
+
+/// A solver of the assembled PPE. PETSc's is in [`crate::petsc_solver`]; the trait keeps the
+/// step free of PETSc handles.
+pub trait PressureSolver {
+    /// Solves `a x = b`, starting from the `x` given (the previous step's pressure).
+    fn solve(
+        &mut self,
+        a: &CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError>;
+}
+
+/// Failures of the pressure stage.
+#[derive(Debug, thiserror::Error)]
+pub enum PressureError {
+    /// The linear solver failed (PETSc's message).
+    #[error("the pressure solver failed: {0}")]
+    Solver(String),
+}
+
+/// The assembled PPE of one step.
+#[derive(Debug, Clone, Default)]
+pub struct Ppe {
+    /// The matrix, rows of the owned unknowns.
+    pub matrix: CsrMatrix,
+    /// The right-hand side b.
+    pub rhs: Vec<f64>,
+    /// The particle of each row.
+    pub particle: Vec<u32>,
+    /// Particles set to p = 0 by the cluster guard this step.
+    pub guarded: usize,
+}
+
+/// The inputs of the assembly, all at the temporary positions r*.
+pub struct PpeInput<'a, const D: usize> {
+    /// r* of every particle given (owned, then halo).
+    pub position: &'a [VecD<D>],
+    /// Kinds.
+    pub kind: &'a [Kind],
+    /// Free-surface flags of every particle given (halo included).
+    pub surface: &'a [bool],
+    /// n* of the owned particles.
+    pub n_star: &'a [f64],
+    /// n^k (start of step) of the owned particles: only read by the Kondo–Koshizuka source.
+    pub n_start: Option<&'a [f64]>,
+    /// Number of owned particles.
+    pub n_owned: usize,
+}
+
+/// Assembles the PPE, applying the cluster guard when the case asks for it.
+pub fn assemble<const D: usize>(
+    input: &PpeInput<D>,
+    neighbours: &NeighbourList,
+    m: &Model<D>,
+    dt: f64,
+) -> Ppe {
+    let mut surface = input.surface.to_vec();
+    let mut guarded = 0;
+    loop {
+        let (ppe, anchored) = assemble_once(input, &surface, neighbours, m, dt);
+        if !m.ppe.cluster_guard || m.ppe.compressibility > 0.0 {
+            return ppe;
+        }
+        let loose = unanchored_rows(&ppe.matrix, &anchored);
+        if loose.is_empty() {
+            return Ppe { guarded, ..ppe };
+        }
+        // A cluster that touches no free-surface particle (a drop in flight whose particles all
+        // have full number density, say) has only Neumann conditions: its matrix is singular.
+        // Its pressure is then set to zero, the ambient pressure, as for the free surface.
+        guarded += loose.len();
+        for r in loose {
+            surface[ppe.particle[r] as usize] = true;
+        }
+    }
+}
+
+/// One assembly; also says, per row, whether it touches a Dirichlet particle.
+fn assemble_once<const D: usize>(
+    input: &PpeInput<D>,
+    surface: &[bool],
+    neighbours: &NeighbourList,
+    m: &Model<D>,
+    dt: f64,
+) -> (Ppe, Vec<bool>) {
+    let n_all = input.position.len();
+    // Unknown numbering: owned particles with a pressure, off the surface, in index order.
+    // (Under MPI the halo's numbers come from their owners, offset by the rank's first row.)
+    let mut unknown = vec![-1 as Index; n_all];
+    let mut particle = Vec::new();
+    for i in 0..input.n_owned {
+        if input.kind[i].has_pressure() && !surface[i] {
+            unknown[i] = particle.len() as Index;
+            particle.push(i as u32);
+        }
+    }
+    let k = &m.laplacian;
+    let coef = 2.0 * D as f64 / (k.n0 * k.lambda);
+    let rho_dt2 = m.density / (dt * dt);
+    let diag_extra = rho_dt2 * m.ppe.compressibility;
+    let n0 = m.number_density.n0;
+
+    let rows: Vec<(Vec<(Index, f64)>, f64, bool)> = particle
+        .par_iter()
+        .map(|&i| {
+            let i = i as usize;
+            let pi = input.position[i];
+            let mut diag = diag_extra;
+            let mut touches_dirichlet = false;
+            let mut entries: Vec<(Index, f64)> = Vec::with_capacity(32);
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                if !input.kind[j].has_pressure() {
+                    continue;
+                }
+                if let Some((w, _)) = k.weight_at(&(input.position[j] - pi)) {
+                    let a = coef * w;
+                    diag += a;
+                    if unknown[j] >= 0 {
+                        entries.push((unknown[j], -a));
+                    } else {
+                        touches_dirichlet = true;
+                    }
+                }
+            }
+            entries.push((unknown[i], diag));
+            entries.sort_unstable_by_key(|e| e.0);
+            let ns = input.n_star[i];
+            let b = match (m.ppe.source, input.n_start) {
+                (Source::KondoKoshizuka, Some(nk)) => {
+                    rho_dt2 * ((ns - nk[i]) / n0 + m.ppe.kk_gamma * (nk[i] - n0) / n0)
+                }
+                _ => m.ppe.relaxation * rho_dt2 * (ns - n0) / n0,
+            };
+            (entries, b, touches_dirichlet || diag_extra > 0.0)
+        })
+        .collect();
+
+    let nnz = rows.iter().map(|r| r.0.len()).sum();
+    let mut matrix = CsrMatrix {
+        first_row: 0,
+        global_rows: particle.len(),
+        row_ptr: Vec::with_capacity(particle.len() + 1),
+        col: Vec::with_capacity(nnz),
+        val: Vec::with_capacity(nnz),
+    };
+    matrix.row_ptr.push(0);
+    let mut rhs = Vec::with_capacity(particle.len());
+    let mut anchored = Vec::with_capacity(particle.len());
+    for (entries, b, a) in rows {
+        for (c, v) in entries {
+            matrix.col.push(c);
+            matrix.val.push(v);
+        }
+        matrix.row_ptr.push(matrix.col.len() as Index);
+        rhs.push(b);
+        anchored.push(a);
+    }
+    (
+        Ppe {
+            matrix,
+            rhs,
+            particle,
+            guarded: 0,
+        },
+        anchored,
+    )
+}
+
+/// Rows of the connected components (through the matrix's off-diagonal entries) that hold no
+/// anchored row.
+fn unanchored_rows(a: &CsrMatrix, anchored: &[bool]) -> Vec<usize> {
+    let n = a.n_rows();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for r in 0..n {
+        for &c in &a.col[a.row_ptr[r] as usize..a.row_ptr[r + 1] as usize] {
+            let (x, y) = (find(&mut parent, r), find(&mut parent, c as usize));
+            if x != y {
+                parent[x.max(y)] = x.min(y);
+            }
+        }
+    }
+    let mut root_anchored = vec![false; n];
+    for r in 0..n {
+        if anchored[r] {
+            let root = find(&mut parent, r);
+            root_anchored[root] = true;
+        }
+    }
+    (0..n)
+        .filter(|&r| !root_anchored[find(&mut parent, r)])
+        .collect()
+}
+
+/// Scatters the solution to every owned particle (p = 0 off the unknowns), clamping negative
+/// pressure to zero when the case asks for it.
+pub fn scatter(ppe: &Ppe, x: &[f64], n_all: usize, clamp_negative: bool) -> Vec<f64> {
+    let mut p = vec![0.0; n_all];
+    for (&i, &v) in ppe.particle.iter().zip(x) {
+        p[i as usize] = if clamp_negative { v.max(0.0) } else { v };
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_isolated_pair_is_unanchored_and_a_touching_pair_is_not() {
+        // Rows 0-1 linked, row 2 alone; only row 1 touches a Dirichlet particle.
+        let a = CsrMatrix {
+            first_row: 0,
+            global_rows: 3,
+            row_ptr: vec![0, 2, 4, 5],
+            col: vec![0, 1, 0, 1, 2],
+            val: vec![1.0, -1.0, -1.0, 2.0, 1.0],
+        };
+        assert_eq!(unanchored_rows(&a, &[false, true, false]), vec![2]);
+        assert_eq!(unanchored_rows(&a, &[false, false, false]), vec![0, 1, 2]);
+    }
+}

@@ -1,0 +1,337 @@
+//! One time step of the MPS method, read top down: the paper's algorithm, each stage one call.
+//!
+//! Every stage is a function of the particles it is given (the owned ones followed by a halo)
+//! and writes only the owned ones, so that the same step runs on a slab of an MPI run once halos
+//! are exchanged between the stages.
+
+use crate::case::{Case, Source};
+use crate::collision::collide;
+use crate::correction::correct;
+use crate::density::{free_surface, number_densities};
+use crate::explicit::predict;
+use crate::geometry;
+use crate::model::Model;
+use crate::neighbours::{NeighbourError, NeighbourList};
+use crate::particles::{Kind, Particles, VecD};
+use crate::pressure::{self, PpeInput, PressureError, PressureSolver, SolveStats};
+use crate::timer::{Phase, Timers};
+use crate::timestep;
+
+/// Why a step failed. Each carries the step number and the time at its start; the state is
+/// left as it was before the step (the last good state).
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    /// The neighbour search failed.
+    #[error("step {step}, t = {time:.6} s: neighbour search: {source}")]
+    Neighbours {
+        /// Step number.
+        step: u64,
+        /// Time at the step's start, s.
+        time: f64,
+        /// The cause.
+        source: NeighbourError,
+    },
+    /// The linear solver reported an error.
+    #[error("step {step}, t = {time:.6} s: {source}")]
+    Solver {
+        /// Step number.
+        step: u64,
+        /// Time, s.
+        time: f64,
+        /// The cause.
+        source: PressureError,
+    },
+    /// The Krylov solver did not converge.
+    #[error("step {step}, t = {time:.6} s: the pressure solve diverged: {reason} after {iterations} iterations (residual {residual:.3e})")]
+    Diverged {
+        /// Step number.
+        step: u64,
+        /// Time, s.
+        time: f64,
+        /// The solver's reason, e.g. DIVERGED_ITS.
+        reason: String,
+        /// Iterations done.
+        iterations: usize,
+        /// Final residual norm.
+        residual: f64,
+    },
+    /// A velocity, position or pressure became NaN or infinite.
+    #[error("step {step}, t = {time:.6} s: the {what} of particle {id} is not finite")]
+    NonFinite {
+        /// Step number.
+        step: u64,
+        /// Time, s.
+        time: f64,
+        /// `velocity`, `position` or `pressure`.
+        what: &'static str,
+        /// The particle's id.
+        id: u32,
+    },
+    /// A fluid particle went through a wall or flew off.
+    #[error("step {step}, t = {time:.6} s: fluid particle {id} escaped the tank, at {position:?} m")]
+    Escaped {
+        /// Step number.
+        step: u64,
+        /// Time, s.
+        time: f64,
+        /// The particle's id.
+        id: u32,
+        /// Where it is.
+        position: Vec<f64>,
+    },
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Default)]
+pub struct StepReport {
+    /// The time step taken, s.
+    pub dt: f64,
+    /// The pressure solve.
+    pub solve: SolveStats,
+    /// Largest fluid speed after the step, m/s.
+    pub u_max: f64,
+    /// Fluid particles.
+    pub n_fluid: usize,
+    /// Unknowns of the PPE.
+    pub unknowns: usize,
+    /// Colliding pairs.
+    pub collisions: usize,
+    /// Particles the cluster guard set to p = 0.
+    pub guarded: usize,
+}
+
+/// The box a fluid particle must stay in: through the wall particles is out, and so is flying
+/// far above the open top.
+#[derive(Debug, Clone)]
+struct Bounds<const D: usize> {
+    lo: VecD<D>,
+    hi: VecD<D>,
+}
+
+/// A running simulation: the particles, the time, and what the last step left.
+#[derive(Debug, Clone)]
+pub struct Simulation<const D: usize> {
+    /// The resolved model.
+    pub model: Model<D>,
+    /// The particles.
+    pub particles: Particles<D>,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps done.
+    pub step: u64,
+    /// The number density n* of the last step (the initial one before the first).
+    pub number_density: Vec<f64>,
+    /// The free-surface flags of the last step.
+    pub free_surface: Vec<bool>,
+    /// Wall time per phase, summed over the steps.
+    pub timers: Timers,
+    bounds: Bounds<D>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// The initial state of a case: particles on the lattice, at rest, p = 0.
+    pub fn new(case: &Case) -> Self {
+        let particles = geometry::build::<D>(case);
+        Self::from_particles(case, particles, 0.0, 0)
+    }
+
+    /// A state from given particles (a restart, or a test's own arrangement).
+    pub fn from_particles(case: &Case, particles: Particles<D>, time: f64, step: u64) -> Self {
+        let model = Model::<D>::new(case);
+        let margin = case.geometry.wall_layers as f64 * case.numerics.l0;
+        let tank = VecD::<D>::from_column_slice(&case.geometry.tank);
+        let mut hi = tank.add_scalar(margin);
+        hi[1] = 3.0 * tank[1];
+        let bounds = Bounds {
+            lo: VecD::<D>::repeat(-margin),
+            hi,
+        };
+        let mut sim = Simulation {
+            model,
+            particles,
+            time,
+            step,
+            number_density: Vec::new(),
+            free_surface: Vec::new(),
+            timers: Timers::default(),
+            bounds,
+        };
+        sim.refresh_density();
+        sim
+    }
+
+    /// Recomputes the number density and free surface at the current positions (for output).
+    pub fn refresh_density(&mut self) {
+        let p = &self.particles;
+        if let Ok(nb) = NeighbourList::build(&p.position, p.n_owned, self.model.number_density.re)
+        {
+            self.number_density =
+                number_densities(&p.position, p.n_owned, &nb, &self.model.number_density);
+            self.free_surface = free_surface(
+                &p.kind[..p.n_owned],
+                &self.number_density,
+                self.model.beta,
+                self.model.number_density.n0,
+            );
+        }
+    }
+
+    /// The time step the Courant condition allows now.
+    pub fn stable_dt(&self) -> f64 {
+        timestep::courant_dt(&self.particles, &self.model)
+    }
+
+    /// Advances one step of at most `dt_limit` seconds. On failure the state is unchanged.
+    pub fn step(
+        &mut self,
+        solver: &mut dyn PressureSolver,
+        dt_limit: f64,
+    ) -> Result<StepReport, StepError> {
+        let (step, time) = (self.step, self.time);
+        let m = &self.model;
+        let p = &self.particles;
+        let t = &mut self.timers;
+
+        // 6. The time step, from the Courant condition on the velocities at the step's start.
+        let dt = timestep::courant_dt(p, m).min(dt_limit);
+
+        // One neighbour search, at the largest radius plus a skin, serves every operator.
+        let neighbours = t
+            .time(Phase::NeighbourSearch, || {
+                NeighbourList::build(&p.position, p.n_owned, m.search_radius)
+            })
+            .map_err(|source| StepError::Neighbours { step, time, source })?;
+
+        // n^k, at the step's start: only the Kondo–Koshizuka source reads it.
+        let n_start = (m.ppe.source == Source::KondoKoshizuka).then(|| {
+            t.time(Phase::NumberDensity, || {
+                number_densities(&p.position, p.n_owned, &neighbours, &m.number_density)
+            })
+        });
+
+        // 1. Explicit part: viscosity (Eq. 6 at re = 4 l0) and gravity give u*, r*.
+        let (mut u, mut r) = t.time(Phase::Explicit, || predict(p, &neighbours, m, dt));
+
+        // 2. Collision model.
+        let collisions = if m.collision.enabled {
+            t.time(Phase::Collision, || {
+                collide(p, &neighbours, m, dt, &mut u, &mut r)
+            })
+        } else {
+            0
+        };
+
+        // 3. Number density n* (Eq. 3) at r*, and the free surface n* < β n0.
+        let (n_star, surface) = t.time(Phase::NumberDensity, || {
+            let n_star = number_densities(&r, p.n_owned, &neighbours, &m.number_density);
+            let s = free_surface(&p.kind, &n_star, m.beta, m.number_density.n0);
+            (n_star, s)
+        });
+
+        // 4. The PPE, Laplacian model (Eq. 6), assembled in Rust and solved by PETSc, warm
+        //    started from the previous pressure.
+        let ppe = t.time(Phase::Assembly, || {
+            let input = PpeInput {
+                position: &r,
+                kind: &p.kind,
+                surface: &surface,
+                n_star: &n_star,
+                n_start: n_start.as_deref(),
+                n_owned: p.n_owned,
+            };
+            pressure::assemble(&input, &neighbours, m, dt)
+        });
+        let mut x: Vec<f64> = ppe
+            .particle
+            .iter()
+            .map(|&i| p.pressure[i as usize])
+            .collect();
+        let solve = solver
+            .solve(&ppe.matrix, &ppe.rhs, &mut x)
+            .map_err(|source| StepError::Solver { step, time, source })?;
+        t.add(Phase::SolverSetup, solve.setup_seconds);
+        t.add(Phase::Solve, solve.solve_seconds);
+        if !solve.converged {
+            return Err(StepError::Diverged {
+                step,
+                time,
+                reason: solve.reason.clone(),
+                iterations: solve.iterations,
+                residual: solve.residual,
+            });
+        }
+        let pressure = pressure::scatter(&ppe, &x, p.len(), m.ppe.clamp_negative);
+
+        // 5. Pressure gradient (Eq. 5 with p̂_i = min_j p_j) corrects u* and r*.
+        t.time(Phase::Correction, || {
+            correct(
+                &p.kind, p.n_owned, &pressure, &neighbours, m, dt, &mut u, &mut r,
+            )
+        });
+
+        self.check(&u, &r, &pressure, step, time)?;
+
+        // Commit: the new state replaces the old only now that every check passed.
+        let report = StepReport {
+            dt,
+            u_max: 0.0,
+            n_fluid: self.particles.count(Kind::Fluid),
+            unknowns: ppe.particle.len(),
+            collisions,
+            guarded: ppe.guarded,
+            solve,
+        };
+        self.particles.velocity = u;
+        self.particles.position = r;
+        self.particles.pressure = pressure;
+        self.number_density = n_star;
+        self.free_surface = surface;
+        self.time += dt;
+        self.step += 1;
+        Ok(StepReport {
+            u_max: timestep::max_fluid_speed(&self.particles),
+            ..report
+        })
+    }
+
+    fn check(
+        &self,
+        u: &[VecD<D>],
+        r: &[VecD<D>],
+        pressure: &[f64],
+        step: u64,
+        time: f64,
+    ) -> Result<(), StepError> {
+        let p = &self.particles;
+        let bad = |what, i: usize| StepError::NonFinite {
+            step,
+            time,
+            what,
+            id: p.id[i],
+        };
+        for i in 0..p.n_owned {
+            if !pressure[i].is_finite() {
+                return Err(bad("pressure", i));
+            }
+            if p.kind[i] != Kind::Fluid {
+                continue;
+            }
+            if u[i].iter().any(|c| !c.is_finite()) {
+                return Err(bad("velocity", i));
+            }
+            if r[i].iter().any(|c| !c.is_finite()) {
+                return Err(bad("position", i));
+            }
+            let b = &self.bounds;
+            if (0..D).any(|d| r[i][d] < b.lo[d] || r[i][d] > b.hi[d]) {
+                return Err(StepError::Escaped {
+                    step,
+                    time,
+                    id: p.id[i],
+                    position: r[i].iter().copied().collect(),
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,99 @@
+//! Weight functions w(r) of the particle interaction models.
+//!
+//! Every MPS operator is a weighted sum over neighbours, and the weight decides how strongly a
+//! close neighbour pulls. All three functions vanish at `r = re`, so a neighbour drifting across
+//! the influence radius enters or leaves the sums smoothly.
+
+use serde::{Deserialize, Serialize};
+
+/// The weight function of the particle interaction models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Weight {
+    /// Koshizuka & Oka's standard weight, the paper's Eq. (4): `w = re/r − 1`.
+    Standard,
+    /// The paper's logarithmic weight, Eq. (7): `w = ln(re/r)`.
+    Log,
+    /// Kondo & Koshizuka (2011): `w = re/r + r/re − 2`.
+    KondoKoshizuka,
+}
+
+impl Weight {
+    /// Every weight, in the paper's order (Figs. 6–9 (a), (b), (c)).
+    pub const ALL: [Weight; 3] = [Weight::Standard, Weight::Log, Weight::KondoKoshizuka];
+
+    /// w(r) for `r < re`, else 0.
+    ///
+    /// Distances below `1e-6 re` are taken as `1e-6 re`: two particles on top of each other
+    /// would otherwise give an infinite weight (all three functions diverge at r → 0).
+    ///
+    /// ```
+    /// use mps::weight::Weight;
+    /// let re = 2.0;
+    /// assert!((Weight::Standard.eval(1.0, re) - 1.0).abs() < 1e-15);      // 2/1 − 1
+    /// assert!((Weight::Log.eval(1.0, re) - 2f64.ln()).abs() < 1e-15);     // ln 2
+    /// assert!((Weight::KondoKoshizuka.eval(1.0, re) - 0.5).abs() < 1e-15); // 2 + 0.5 − 2
+    /// for w in Weight::ALL {
+    ///     assert_eq!(w.eval(re, re), 0.0);
+    ///     assert_eq!(w.eval(3.0, re), 0.0);
+    /// }
+    /// ```
+    #[inline]
+    pub fn eval(self, r: f64, re: f64) -> f64 {
+        if r >= re {
+            return 0.0;
+        }
+        let r = r.max(1e-6 * re);
+        match self {
+            Weight::Standard => re / r - 1.0,
+            Weight::Log => (re / r).ln(),
+            Weight::KondoKoshizuka => re / r + r / re - 2.0,
+        }
+    }
+
+    /// The name used in case files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Weight::Standard => "standard",
+            Weight::Log => "log",
+            Weight::KondoKoshizuka => "kondo-koshizuka",
+        }
+    }
+
+    /// Parses a case-file or command-line name.
+    pub fn from_name(s: &str) -> Option<Weight> {
+        Weight::ALL.into_iter().find(|w| w.name() == s)
+    }
+}
+
+impl std::fmt::Display for Weight {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_are_positive_and_decreasing_inside_the_radius() {
+        for w in Weight::ALL {
+            let mut prev = f64::INFINITY;
+            for k in 1..100 {
+                let r = k as f64 * 0.01;
+                let v = w.eval(r, 1.0);
+                assert!(v > 0.0 && v < prev, "{w} at r = {r}: {v}");
+                prev = v;
+            }
+        }
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for w in Weight::ALL {
+            assert_eq!(Weight::from_name(w.name()), Some(w));
+        }
+        assert_eq!(Weight::from_name("gaussian"), None);
+    }
+}
