@@ -39,6 +39,8 @@ pub struct Model<const D: usize> {
     pub ppe: Ppe,
     /// Radius of the one neighbour search per step: the largest kernel radius plus a skin, m.
     pub search_radius: f64,
+    /// Radius of the short list cut from it for the pressure operators and collisions, m.
+    pub pressure_search_radius: f64,
 }
 
 /// n0 and λ of one operator, as `mps check` prints them.
@@ -77,6 +79,14 @@ impl<const D: usize> Model<D> {
             collision: n.collision,
             ppe: n.ppe,
             search_radius: (n.radius.max() + n.neighbour_skin) * l0,
+            pressure_search_radius: (n
+                .radius
+                .number_density
+                .max(n.radius.laplacian)
+                .max(n.radius.gradient)
+                .max(n.collision.distance)
+                + n.neighbour_skin)
+                * l0,
         }
     }
 

@@ -60,6 +60,17 @@ impl NeighbourList {
         n_query: usize,
         radius: f64,
     ) -> Result<Self, NeighbourError> {
+        Self::build_for(positions, n_query, radius, |_| true)
+    }
+
+    /// As [`NeighbourList::build`], but only the query particles `wanted` accepts get a list
+    /// (the others get an empty one): dummy particles, say, which no operator is evaluated at.
+    pub fn build_for<const D: usize>(
+        positions: &[VecD<D>],
+        n_query: usize,
+        radius: f64,
+        wanted: impl Fn(usize) -> bool + Sync,
+    ) -> Result<Self, NeighbourError> {
         assert!(radius > 0.0 && n_query <= positions.len());
         if let Some(index) = positions
             .iter()
@@ -82,6 +93,10 @@ impl NeighbourList {
                 let mut found = Vec::new();
                 for i in start..end {
                     let before = found.len();
+                    if !wanted(i) {
+                        counts.push(0);
+                        continue;
+                    }
                     let pi = positions[i];
                     let ci = grid.cell_coords(&pi);
                     for off in &offsets {
@@ -101,6 +116,39 @@ impl NeighbourList {
             })
             .collect();
 
+        Ok(Self::join(chunks, n_query, radius))
+    }
+
+    /// The sub-list of the neighbours closer than `radius` (≤ this list's radius), keeping
+    /// their order: the short list the pressure operators walk, cut from the long one.
+    pub fn within<const D: usize>(&self, positions: &[VecD<D>], radius: f64) -> NeighbourList {
+        assert!(radius <= self.radius);
+        let r2 = radius * radius;
+        let n = self.len();
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
+            .into_par_iter()
+            .step_by(CHUNK)
+            .map(|start| {
+                let end = (start + CHUNK).min(n);
+                let mut counts = Vec::with_capacity(end - start);
+                let mut found = Vec::new();
+                for i in start..end {
+                    let before = found.len();
+                    let pi = positions[i];
+                    found.extend(
+                        self.of(i)
+                            .iter()
+                            .filter(|&&j| (positions[j as usize] - pi).norm_squared() < r2),
+                    );
+                    counts.push((found.len() - before) as u32);
+                }
+                (counts, found)
+            })
+            .collect();
+        Self::join(chunks, n, radius)
+    }
+
+    fn join(chunks: Vec<(Vec<u32>, Vec<u32>)>, n_query: usize, radius: f64) -> NeighbourList {
         let total: usize = chunks.iter().map(|c| c.1.len()).sum();
         let mut list = NeighbourList {
             offsets: Vec::with_capacity(n_query + 1),
@@ -116,7 +164,7 @@ impl NeighbourList {
             }
             list.indices.extend_from_slice(&found);
         }
-        Ok(list)
+        list
     }
 
     /// The neighbours of query particle `i`.

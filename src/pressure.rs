@@ -267,3 +267,37 @@ mod tests {
         assert_eq!(unanchored_rows(&a, &[false, false, false]), vec![0, 1, 2]);
     }
 }
+
+/// The pure-Rust Jacobi-CG of [`crate::sparse::conjugate_gradient`] as a [`PressureSolver`]:
+/// a reference for tests that check PETSc's pressure, not the production path.
+#[derive(Debug, Clone, Copy)]
+pub struct ReferenceCg {
+    /// Relative tolerance on the residual.
+    pub rtol: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+}
+
+impl PressureSolver for ReferenceCg {
+    fn solve(
+        &mut self,
+        a: &CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError> {
+        let t = std::time::Instant::now();
+        let r = crate::sparse::conjugate_gradient(a, b, x, self.rtol, self.max_iterations);
+        Ok(SolveStats {
+            iterations: r.iterations,
+            converged: r.converged,
+            reason: if r.converged {
+                "CONVERGED_RTOL".into()
+            } else {
+                "DIVERGED_ITS".into()
+            },
+            residual: r.residual,
+            setup_seconds: 0.0,
+            solve_seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+}

@@ -83,3 +83,87 @@ impl CsrMatrix {
         Ok(())
     }
 }
+
+/// Result of [`conjugate_gradient`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CgResult {
+    /// Iterations done.
+    pub iterations: usize,
+    /// Whether ‖b − A x‖ ≤ rtol ‖b‖ was reached.
+    pub converged: bool,
+    /// The final residual norm ‖b − A x‖.
+    pub residual: f64,
+}
+
+/// Jacobi-preconditioned conjugate gradients for a symmetric positive-definite matrix held on
+/// one process, from the `x` given.
+///
+/// A small, independent reference: tests check PETSc's answers against it. Production solves go
+/// through PETSc.
+///
+/// ```
+/// use mps::sparse::{conjugate_gradient, CsrMatrix};
+/// let a = CsrMatrix { first_row: 0, global_rows: 2, row_ptr: vec![0, 2, 4],
+///                     col: vec![0, 1, 0, 1], val: vec![4.0, 1.0, 1.0, 3.0] };
+/// let mut x = vec![0.0; 2];
+/// let r = conjugate_gradient(&a, &[1.0, 2.0], &mut x, 1e-12, 10);
+/// assert!(r.converged);
+/// assert!((x[0] - 1.0 / 11.0).abs() < 1e-12 && (x[1] - 7.0 / 11.0).abs() < 1e-12);
+/// ```
+pub fn conjugate_gradient(
+    a: &CsrMatrix,
+    b: &[f64],
+    x: &mut [f64],
+    rtol: f64,
+    max_iterations: usize,
+) -> CgResult {
+    let n = a.n_rows();
+    let dot = |u: &[f64], v: &[f64]| -> f64 { u.iter().zip(v).map(|(p, q)| p * q).sum() };
+    let mut inv_diag = vec![1.0; n];
+    for (k, d) in inv_diag.iter_mut().enumerate() {
+        for e in a.row_ptr[k] as usize..a.row_ptr[k + 1] as usize {
+            if a.col[e] as usize == k && a.val[e] != 0.0 {
+                *d = 1.0 / a.val[e];
+            }
+        }
+    }
+    let mut ax = vec![0.0; n];
+    a.mul_vec(x, &mut ax);
+    let mut r: Vec<f64> = b.iter().zip(&ax).map(|(b, ax)| b - ax).collect();
+    let target = rtol * dot(b, b).sqrt();
+    let mut z: Vec<f64> = r.iter().zip(&inv_diag).map(|(r, d)| r * d).collect();
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut ap = vec![0.0; n];
+    for it in 0..=max_iterations {
+        let res = dot(&r, &r).sqrt();
+        if res <= target {
+            return CgResult {
+                iterations: it,
+                converged: true,
+                residual: res,
+            };
+        }
+        if it == max_iterations {
+            return CgResult {
+                iterations: it,
+                converged: false,
+                residual: res,
+            };
+        }
+        a.mul_vec(&p, &mut ap);
+        let alpha = rz / dot(&p, &ap);
+        for k in 0..n {
+            x[k] += alpha * p[k];
+            r[k] -= alpha * ap[k];
+            z[k] = r[k] * inv_diag[k];
+        }
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for k in 0..n {
+            p[k] = z[k] + beta * p[k];
+        }
+    }
+    unreachable!("the loop returns at max_iterations")
+}

@@ -181,6 +181,25 @@ impl<const D: usize> Simulation<D> {
         timestep::courant_dt(&self.particles, &self.model)
     }
 
+    /// The largest step to take towards `end_time`, or `None` when it is reached.
+    ///
+    /// A tiny last step must never happen: the correction velocity is a displacement over Δt,
+    /// so a step of 1e-15 s would give enormous velocities. When less than two stable steps
+    /// remain, the rest is split in two, so no step is shorter than half a stable one.
+    pub fn dt_towards(&self, end_time: f64) -> Option<f64> {
+        let dt = self.stable_dt();
+        let remaining = end_time - self.time;
+        if remaining <= 1e-9 * dt {
+            None
+        } else if remaining <= dt {
+            Some(remaining)
+        } else if remaining < 2.0 * dt {
+            Some(0.5 * remaining)
+        } else {
+            Some(dt)
+        }
+    }
+
     /// Advances one step of at most `dt_limit` seconds. On failure the state is unchanged.
     pub fn step(
         &mut self,
@@ -195,17 +214,23 @@ impl<const D: usize> Simulation<D> {
         // 6. The time step, from the Courant condition on the velocities at the step's start.
         let dt = timestep::courant_dt(p, m).min(dt_limit);
 
-        // One neighbour search, at the largest radius plus a skin, serves every operator.
-        let neighbours = t
+        // One neighbour search, at the largest radius plus a skin, serves every operator: the
+        // viscous term walks the long list, the pressure operators a short one cut from it.
+        // Dummy particles need no list: no operator is evaluated at them.
+        let (neighbours, near) = t
             .time(Phase::NeighbourSearch, || {
-                NeighbourList::build(&p.position, p.n_owned, m.search_radius)
+                let long = NeighbourList::build_for(&p.position, p.n_owned, m.search_radius, |i| {
+                    p.kind[i] != Kind::Dummy
+                })?;
+                let short = long.within(&p.position, m.pressure_search_radius);
+                Ok((long, short))
             })
             .map_err(|source| StepError::Neighbours { step, time, source })?;
 
         // n^k, at the step's start: only the Kondo–Koshizuka source reads it.
         let n_start = (m.ppe.source == Source::KondoKoshizuka).then(|| {
             t.time(Phase::NumberDensity, || {
-                number_densities(&p.position, p.n_owned, &neighbours, &m.number_density)
+                number_densities(&p.position, p.n_owned, &near, &m.number_density)
             })
         });
 
@@ -215,7 +240,7 @@ impl<const D: usize> Simulation<D> {
         // 2. Collision model.
         let collisions = if m.collision.enabled {
             t.time(Phase::Collision, || {
-                collide(p, &neighbours, m, dt, &mut u, &mut r)
+                collide(p, &near, m, dt, &mut u, &mut r)
             })
         } else {
             0
@@ -223,7 +248,7 @@ impl<const D: usize> Simulation<D> {
 
         // 3. Number density n* (Eq. 3) at r*, and the free surface n* < β n0.
         let (n_star, surface) = t.time(Phase::NumberDensity, || {
-            let n_star = number_densities(&r, p.n_owned, &neighbours, &m.number_density);
+            let n_star = number_densities(&r, p.n_owned, &near, &m.number_density);
             let s = free_surface(&p.kind, &n_star, m.beta, m.number_density.n0);
             (n_star, s)
         });
@@ -239,7 +264,7 @@ impl<const D: usize> Simulation<D> {
                 n_start: n_start.as_deref(),
                 n_owned: p.n_owned,
             };
-            pressure::assemble(&input, &neighbours, m, dt)
+            pressure::assemble(&input, &near, m, dt)
         });
         let mut x: Vec<f64> = ppe
             .particle
@@ -265,7 +290,7 @@ impl<const D: usize> Simulation<D> {
         // 5. Pressure gradient (Eq. 5 with p̂_i = min_j p_j) corrects u* and r*.
         t.time(Phase::Correction, || {
             correct(
-                &p.kind, p.n_owned, &pressure, &neighbours, m, dt, &mut u, &mut r,
+                &p.kind, p.n_owned, &pressure, &near, m, dt, &mut u, &mut r,
             )
         });
 

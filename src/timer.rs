@@ -96,6 +96,13 @@ impl Timers {
         }
     }
 
+    /// Removes another set of timers from this one (what was spent before a given moment).
+    pub fn subtract(&mut self, other: &Timers) {
+        for (a, b) in self.seconds.iter_mut().zip(other.seconds) {
+            *a -= b;
+        }
+    }
+
     /// (name, seconds) for every phase.
     pub fn entries(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
         Phase::ALL.iter().map(|&p| (p.name(), self.get(p)))
