@@ -43,7 +43,13 @@ fn main() {
 }
 
 fn run() -> Result<(), String> {
-    for var in ["PETSC_DIR", "PETSC_ARCH", "PKG_CONFIG_PATH", "MPICC", "LIBCLANG_PATH"] {
+    for var in [
+        "PETSC_DIR",
+        "PETSC_ARCH",
+        "PKG_CONFIG_PATH",
+        "MPICC",
+        "LIBCLANG_PATH",
+    ] {
         println!("cargo:rerun-if-env-changed={var}");
     }
     println!("cargo:rerun-if-changed=build.rs");
@@ -145,7 +151,12 @@ fn petsc_from_dir(dir: &Path) -> Result<Petsc, String> {
                 || lib_dir.join(format!("lib{name}.a")).exists()
                 || lib_dir.join(format!("lib{name}.dylib")).exists()
         })
-        .ok_or_else(|| format!("no libpetsc.so or libpetsc_real.so in {}", lib_dir.display()))?;
+        .ok_or_else(|| {
+            format!(
+                "no libpetsc.so or libpetsc_real.so in {}",
+                lib_dir.display()
+            )
+        })?;
     println!("cargo:rustc-link-search=native={}", lib_dir.display());
     println!("cargo:rustc-link-lib={lib_name}");
     Ok(Petsc {
@@ -346,7 +357,9 @@ fn generate_bindings(include_dirs: &[PathBuf], out_dir: &Path) -> Result<(), Str
              MemoryGetCurrentUsage|MallocGetCurrentUsage)",
         )
         .allowlist_function("(Mat|Vec|KSP|PC)[A-Z][A-Za-z0-9_]*")
-        .allowlist_function("MPI_(Get_library_version|Initialized|Finalized|Comm_rank|Comm_size)")
+        .allowlist_function(
+            "MPI_(Get_library_version|Initialized|Finalized|Finalize|Comm_rank|Comm_size)",
+        )
         .allowlist_var("PETSC_COMM_WORLD")
         .allowlist_var("KSPConvergedReasons|PCTypes|KSPNormTypes|NormTypes|MatFactorTypes")
         .allowlist_var("(KSP|PC|MAT|VEC|MATSOLVER)[A-Z0-9_]+")
@@ -371,17 +384,19 @@ fn generate_bindings(include_dirs: &[PathBuf], out_dir: &Path) -> Result<(), Str
 
     // bindgen loads libclang at run time and panics when it is absent: turn that into a message
     // naming the package.
-    let generated = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || builder.generate())).map_err(|panic| {
-        let detail = panic
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_default();
-        format!(
-            "bindgen could not run libclang ({detail}); install the Debian package \
+    let generated =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || builder.generate()))
+            .map_err(|panic| {
+                let detail = panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
+                format!(
+                    "bindgen could not run libclang ({detail}); install the Debian package \
              libclang-dev (or set LIBCLANG_PATH)"
-        )
-    })?;
+                )
+            })?;
     let bindings = generated.map_err(|e| {
         format!(
             "bindgen failed on petscksp.h with include dirs {include_dirs:?}: {e}; \

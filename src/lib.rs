@@ -4,4 +4,6 @@
 //! free-surface flow, with the standard, logarithmic (Kakuda et al.) and Kondo–Koshizuka weight
 //! functions, and its pressure Poisson equation solved by PETSc.
 
+pub mod petsc;
+pub mod poisson;
 pub mod sparse;

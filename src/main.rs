@@ -1,1 +1,20 @@
-fn main() {}
+//! The `mps` command: parses arguments (clap for its own, PETSc for the rest) and calls the
+//! library.
+
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let args = mps::petsc::options::split_args(std::env::args());
+    let cli = commands::Cli::parse_from(args.clap);
+    match commands::run(cli, &args.petsc) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

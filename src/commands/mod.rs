@@ -1,0 +1,78 @@
+//! Subcommands of `mps`. Each gets the initialised [`Petsc`] guard and returns the exit code.
+
+mod info;
+mod poisson;
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use mps::petsc::Petsc;
+
+const PETSC_HELP: &str = "\
+PETSc options (-ksp_type cg, -pc_type hypre, -ksp_monitor, -ksp_view, -log_view, ...) may be \
+given anywhere after the subcommand, after `--`, in PETSC_OPTIONS or in a file named by \
+-options_file. Options PETSc never used are reported at exit (silence with -options_left 0).";
+
+/// Moving Particle Semi-implicit (MPS) solver; the pressure equation is solved by PETSc.
+#[derive(Debug, Parser)]
+#[command(name = "mps", version = env!("MPS_VERSION_STAMP"), after_help = PETSC_HELP)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// PETSc's version and configuration, and which preconditioners and direct solvers it has.
+    #[command(after_help = PETSC_HELP)]
+    Info,
+    /// Solve a 2D 5-point Poisson problem with a known discrete solution: a self-check of the
+    /// PETSc path. Prints the max-norm error, iterations, converged reason and times.
+    #[command(after_help = PETSC_HELP)]
+    Poisson(poisson::PoissonArgs),
+}
+
+/// Initialises PETSc with `petsc_args`, runs the subcommand, warns about unused options.
+pub fn run(cli: Cli, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
+    let petsc = Petsc::init(petsc_args)?;
+    let result = match &cli.command {
+        Command::Info => info::run(&petsc),
+        Command::Poisson(args) => poisson::run(&petsc, args),
+    };
+    match result {
+        Ok(code) => {
+            warn_unused_options(&petsc)?;
+            Ok(code)
+        }
+        // Under MPI every rank reports: say which.
+        Err(e) if petsc.size() > 1 => Err(e.context(format!("rank {}", petsc.rank()))),
+        Err(e) => Err(e),
+    }
+}
+
+/// What `-options_left` would report, as a warning on stderr (rank 0). When the user gave
+/// `-options_left` (any value) PETSc reports, or stays silent, itself.
+fn warn_unused_options(petsc: &Petsc) -> anyhow::Result<()> {
+    if petsc.has_option("-options_left")? {
+        return Ok(());
+    }
+    let unused = petsc.unused_options();
+    if petsc.rank() == 0 && !unused.is_empty() {
+        eprintln!(
+            "warning: {} PETSc option(s) were never used (misspelt, or not relevant to the \
+             solver chosen): {}",
+            unused.len(),
+            unused.join(", ")
+        );
+    }
+    Ok(())
+}
+
+/// Writes `text` to stdout, reporting failure (e.g. a closed pipe) as an error, not a panic.
+fn print(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| anyhow::anyhow!("cannot write to stdout: {e}"))
+}

@@ -1,0 +1,177 @@
+//! Krylov solvers (KSP) configured from PETSc's options database.
+
+use std::marker::PhantomData;
+
+use petsc_sys as ffi;
+
+use super::error::{check, discard, PetscError};
+use super::init::{comm_world, cstring, Petsc};
+use super::mat::{type_string, Matrix};
+use super::vector::Vector;
+
+/// Why a KSP solve stopped, as PETSc reports it (`KSPConvergedReason`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ConvergedReason {
+    /// PETSc's code: positive for convergence, negative for divergence, 0 while iterating.
+    pub code: i32,
+    /// PETSc's name without the `KSP_` prefix, e.g. `CONVERGED_RTOL`, `DIVERGED_ITS`.
+    pub name: String,
+}
+
+impl ConvergedReason {
+    /// Whether the solve converged (PETSc's positive codes).
+    ///
+    /// ```
+    /// use mps::petsc::ConvergedReason;
+    /// let r = ConvergedReason { code: 2, name: "CONVERGED_RTOL".into() };
+    /// assert!(r.converged());
+    /// let d = ConvergedReason { code: -3, name: "DIVERGED_ITS".into() };
+    /// assert!(!d.converged());
+    /// ```
+    pub fn converged(&self) -> bool {
+        self.code > 0
+    }
+}
+
+impl std::fmt::Display for ConvergedReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name)
+    }
+}
+
+/// The outcome of one solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveInfo {
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Why it stopped.
+    pub reason: ConvergedReason,
+    /// The last residual norm KSP computed (preconditioned or not, per `-ksp_norm_type`).
+    pub residual_norm: f64,
+}
+
+/// A linear solver whose type, preconditioner and tolerances come from the options database
+/// (`-ksp_type`, `-pc_type`, `-ksp_rtol`, `-ksp_monitor`, `-ksp_view`, ...).
+pub struct Ksp<'p> {
+    raw: ffi::KSP,
+    _petsc: PhantomData<&'p Petsc>,
+    _not_send: PhantomData<*const ()>,
+}
+
+impl<'p> Ksp<'p> {
+    /// Creates a KSP on `PETSC_COMM_WORLD` and applies the options (`KSPSetFromOptions`): a bad
+    /// `-ksp_type` or `-pc_type` is reported here, with PETSc's message. Collective.
+    pub fn new(_petsc: &'p Petsc) -> Result<Ksp<'p>, PetscError> {
+        let mut raw: ffi::KSP = std::ptr::null_mut();
+        // SAFETY: out-pointer valid; once created, Drop destroys it even if configuring fails.
+        check(unsafe { ffi::KSPCreate(comm_world(), &mut raw) })?;
+        let ksp = Ksp {
+            raw,
+            _petsc: PhantomData,
+            _not_send: PhantomData,
+        };
+        // SAFETY: valid KSP.
+        check(unsafe { ffi::KSPSetFromOptions(ksp.raw) })?;
+        Ok(ksp)
+    }
+
+    /// Uses `a` as the operator and to build the preconditioner. PETSc keeps its own
+    /// reference, so `a` may be dropped afterwards; a new matrix (e.g. next time step) makes
+    /// the next `setup`/`solve` rebuild the preconditioner.
+    pub fn set_operators(&mut self, a: &Matrix<'_>) -> Result<(), PetscError> {
+        // SAFETY: valid objects; KSP takes a reference on the matrix.
+        check(unsafe { ffi::KSPSetOperators(self.raw, a.raw, a.raw) })
+    }
+
+    /// Builds the preconditioner now (otherwise the first `solve` does), so its cost can be
+    /// timed apart from the iterations. Collective.
+    pub fn setup(&mut self) -> Result<(), PetscError> {
+        // SAFETY: valid KSP.
+        check(unsafe { ffi::KSPSetUp(self.raw) })
+    }
+
+    /// Solves A x = b. With `initial_guess_nonzero`, iterates from the current `x` (a warm
+    /// start, e.g. last step's pressure); otherwise from zero. A solve that diverges is *not*
+    /// an error: check `reason.converged()`. Collective.
+    pub fn solve(
+        &mut self,
+        b: &Vector<'_>,
+        x: &mut Vector<'_>,
+        initial_guess_nonzero: bool,
+    ) -> Result<SolveInfo, PetscError> {
+        let flag = if initial_guess_nonzero {
+            ffi::PetscBool::PETSC_TRUE
+        } else {
+            ffi::PetscBool::PETSC_FALSE
+        };
+        let mut its: ffi::PetscInt = 0;
+        let mut reason = ffi::KSPConvergedReason(0);
+        let mut name: *const std::ffi::c_char = std::ptr::null();
+        let mut rnorm = 0.0;
+        // SAFETY: valid objects and out-pointers; the reason string is static.
+        unsafe {
+            check(ffi::KSPSetInitialGuessNonzero(self.raw, flag))?;
+            check(ffi::KSPSolve(self.raw, b.raw, x.raw))?;
+            check(ffi::KSPGetIterationNumber(self.raw, &mut its))?;
+            check(ffi::KSPGetConvergedReason(self.raw, &mut reason))?;
+            check(ffi::KSPGetConvergedReasonString(self.raw, &mut name))?;
+            check(ffi::KSPGetResidualNorm(self.raw, &mut rnorm))?;
+        }
+        Ok(SolveInfo {
+            iterations: its.max(0) as usize,
+            reason: ConvergedReason {
+                code: reason.0,
+                name: type_string(name),
+            },
+            residual_norm: rnorm,
+        })
+    }
+
+    /// The KSP type in use, e.g. `cg`.
+    pub fn type_name(&self) -> Result<String, PetscError> {
+        let mut t: ffi::KSPType = std::ptr::null();
+        // SAFETY: valid KSP and out-pointer.
+        check(unsafe { ffi::KSPGetType(self.raw, &mut t) })?;
+        Ok(type_string(t))
+    }
+
+    /// The preconditioner type in use, e.g. `hypre`.
+    pub fn pc_type_name(&self) -> Result<String, PetscError> {
+        let mut pc: ffi::PC = std::ptr::null_mut();
+        let mut t: ffi::PCType = std::ptr::null();
+        // SAFETY: valid KSP; the PC belongs to it.
+        unsafe {
+            check(ffi::KSPGetPC(self.raw, &mut pc))?;
+            check(ffi::PCGetType(pc, &mut t))?;
+        }
+        Ok(type_string(t))
+    }
+}
+
+impl Drop for Ksp<'_> {
+    fn drop(&mut self) {
+        // SAFETY: created by KSPCreate.
+        let rc = unsafe { ffi::KSPDestroy(&mut self.raw) };
+        if let Err(e) = check(rc) {
+            eprintln!("warning: KSPDestroy failed: {e}");
+        }
+    }
+}
+
+/// Whether this PETSc has preconditioner `pc_type` (`hypre`, `gamg`, `ml`, ...) registered:
+/// creates a PC and tries `PCSetType`. Collective.
+pub fn pc_type_available(_petsc: &Petsc, pc_type: &str) -> Result<bool, PetscError> {
+    let name = cstring("PC type", pc_type)?;
+    let mut pc: ffi::PC = std::ptr::null_mut();
+    // SAFETY: out-pointer valid; the PC is destroyed before returning.
+    unsafe {
+        check(ffi::PCCreate(comm_world(), &mut pc))?;
+        let rc = ffi::PCSetType(pc, name.as_ptr());
+        let ok = rc == 0;
+        if !ok {
+            discard(rc);
+        }
+        check(ffi::PCDestroy(&mut pc))?;
+        Ok(ok)
+    }
+}

@@ -1,0 +1,194 @@
+//! PETSc AIJ matrices built from CSR blocks.
+
+use std::ffi::{c_char, CStr};
+use std::marker::PhantomData;
+use std::ops::Range;
+
+use petsc_sys as ffi;
+
+use super::error::{check, discard, PetscError};
+use super::init::{comm_world, cstring, Petsc};
+use super::vector::Vector;
+use crate::sparse::CsrMatrix;
+
+/// Factorisations a direct or incomplete solver may provide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FactorKind {
+    /// LU (`-pc_type lu`).
+    Lu,
+    /// Cholesky (`-pc_type cholesky`).
+    Cholesky,
+    /// Incomplete LU (`-pc_type ilu`).
+    Ilu,
+    /// Incomplete Cholesky (`-pc_type icc`).
+    Icc,
+}
+
+impl FactorKind {
+    fn raw(self) -> ffi::MatFactorType {
+        match self {
+            FactorKind::Lu => ffi::MatFactorType::MAT_FACTOR_LU,
+            FactorKind::Cholesky => ffi::MatFactorType::MAT_FACTOR_CHOLESKY,
+            FactorKind::Ilu => ffi::MatFactorType::MAT_FACTOR_ILU,
+            FactorKind::Icc => ffi::MatFactorType::MAT_FACTOR_ICC,
+        }
+    }
+}
+
+/// A square PETSc matrix of type `MATAIJ` (`seqaij` on one rank, `mpiaij` on several).
+pub struct Matrix<'p> {
+    pub(crate) raw: ffi::Mat,
+    rows: Range<usize>,
+    global_rows: usize,
+    _petsc: PhantomData<&'p Petsc>,
+    _not_send: PhantomData<*const ()>,
+}
+
+fn to_int(what: &'static str, value: usize) -> Result<ffi::PetscInt, PetscError> {
+    ffi::PetscInt::try_from(value).map_err(|_| PetscError::TooLarge { what, value })
+}
+
+pub(crate) fn type_string(p: *const c_char) -> String {
+    if p.is_null() {
+        String::new()
+    } else {
+        // SAFETY: PETSc type names are static NUL-terminated strings.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+impl<'p> Matrix<'p> {
+    /// Builds the matrix from this rank's rows in one pass: exact preallocation and values
+    /// (`MatSeqAIJSetPreallocationCSR` / `MatMPIAIJSetPreallocationCSR`), then assembled.
+    ///
+    /// `csr` holds global rows `csr.first_row .. csr.first_row + csr.n_rows()` of a
+    /// `csr.global_rows`-square matrix, with global column indices; the ranks' blocks must tile
+    /// the rows in rank order (as [`Petsc::owned_rows`] gives them). The cost is one copy of
+    /// the entries, so building a new matrix every time step is fine.
+    ///
+    /// Collective: every rank calls it.
+    pub fn from_csr(_petsc: &'p Petsc, csr: &CsrMatrix) -> Result<Matrix<'p>, PetscError> {
+        csr.validate().map_err(PetscError::InvalidMatrix)?;
+        let n_local = to_int("local rows", csr.n_rows())?;
+        let n_global = to_int("global rows", csr.global_rows)?;
+        // An empty block still needs the one offset 0.
+        let zero = [0 as ffi::PetscInt];
+        let row_ptr = if csr.row_ptr.is_empty() {
+            &zero[..]
+        } else {
+            &csr.row_ptr[..]
+        };
+        let mut raw: ffi::Mat = std::ptr::null_mut();
+        // SAFETY: the CSR arrays are valid for the lengths `validate` checked; PETSc copies
+        // them. On error the partly built matrix is destroyed below.
+        let built = unsafe {
+            check(ffi::MatCreate(comm_world(), &mut raw))?;
+            (|| {
+                check(ffi::MatSetSizes(raw, n_local, n_local, n_global, n_global))?;
+                check(ffi::MatSetType(raw, ffi::MATAIJ.as_ptr().cast()))?;
+                // Only the one matching the actual type (seq or mpi) acts; the other is a no-op.
+                check(ffi::MatSeqAIJSetPreallocationCSR(
+                    raw,
+                    row_ptr.as_ptr(),
+                    csr.col.as_ptr(),
+                    csr.val.as_ptr(),
+                ))?;
+                check(ffi::MatMPIAIJSetPreallocationCSR(
+                    raw,
+                    row_ptr.as_ptr(),
+                    csr.col.as_ptr(),
+                    csr.val.as_ptr(),
+                ))
+            })()
+        };
+        let mut m = Matrix {
+            raw,
+            rows: 0..0,
+            global_rows: csr.global_rows,
+            _petsc: PhantomData,
+            _not_send: PhantomData,
+        };
+        built?;
+        m.rows = m.ownership_range()?;
+        if m.rows.start != csr.first_row {
+            return Err(PetscError::InvalidMatrix(format!(
+                "this rank's CSR block starts at row {} but PETSc gives it rows {}..{} \
+                 (blocks must tile the rows in rank order)",
+                csr.first_row, m.rows.start, m.rows.end
+            )));
+        }
+        Ok(m)
+    }
+
+    fn ownership_range(&self) -> Result<Range<usize>, PetscError> {
+        let (mut a, mut b) = (0 as ffi::PetscInt, 0 as ffi::PetscInt);
+        // SAFETY: `raw` is a set-up matrix.
+        check(unsafe { ffi::MatGetOwnershipRange(self.raw, &mut a, &mut b) })?;
+        Ok(a as usize..b as usize)
+    }
+
+    /// Global rows owned by this rank.
+    pub fn rows(&self) -> Range<usize> {
+        self.rows.clone()
+    }
+
+    /// Number of rows owned by this rank.
+    pub fn local_rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Number of rows of the whole matrix.
+    pub fn global_rows(&self) -> usize {
+        self.global_rows
+    }
+
+    /// PETSc's type name: `seqaij` or `mpiaij`.
+    pub fn type_name(&self) -> Result<String, PetscError> {
+        let mut t: ffi::MatType = std::ptr::null();
+        // SAFETY: valid matrix and out-pointer.
+        check(unsafe { ffi::MatGetType(self.raw, &mut t) })?;
+        Ok(type_string(t))
+    }
+
+    /// Tells PETSc the matrix is symmetric (lets Cholesky-type solvers such as MUMPS use it).
+    pub fn set_symmetric(&mut self, symmetric: bool) -> Result<(), PetscError> {
+        let flag = if symmetric {
+            ffi::PetscBool::PETSC_TRUE
+        } else {
+            ffi::PetscBool::PETSC_FALSE
+        };
+        // SAFETY: valid matrix.
+        check(unsafe { ffi::MatSetOption(self.raw, ffi::MatOption::MAT_SYMMETRIC, flag) })
+    }
+
+    /// y = A x. Collective.
+    pub fn mult(&self, x: &Vector<'_>, y: &mut Vector<'_>) -> Result<(), PetscError> {
+        // SAFETY: valid objects; PETSc checks the layouts agree.
+        check(unsafe { ffi::MatMult(self.raw, x.raw, y.raw) })
+    }
+
+    /// Whether `solver` (a PETSc `MatSolverType` such as `petsc`, `mumps`, `superlu_dist`,
+    /// `cholmod`) can factor this matrix's type with `kind`.
+    pub fn factor_available(&self, solver: &str, kind: FactorKind) -> Result<bool, PetscError> {
+        let solver = cstring("solver type", solver)?;
+        let mut flag = ffi::PetscBool::PETSC_FALSE;
+        // SAFETY: valid matrix, C string and out-pointer.
+        let rc =
+            unsafe { ffi::MatGetFactorAvailable(self.raw, solver.as_ptr(), kind.raw(), &mut flag) };
+        if rc != 0 {
+            discard(rc);
+            return Ok(false);
+        }
+        Ok(flag == ffi::PetscBool::PETSC_TRUE)
+    }
+}
+
+impl Drop for Matrix<'_> {
+    fn drop(&mut self) {
+        // SAFETY: `raw` was created by MatCreate (or is NULL, which MatDestroy accepts).
+        let rc = unsafe { ffi::MatDestroy(&mut self.raw) };
+        if let Err(e) = check(rc) {
+            eprintln!("warning: MatDestroy failed: {e}");
+        }
+    }
+}

@@ -1,0 +1,261 @@
+//! Splitting a command line between clap and PETSc, and PETSc's default row split.
+//!
+//! `mps poisson --n 300 -ksp_type cg -pc_type hypre -ksp_monitor` mixes the program's own
+//! arguments (GNU style: `--long`, `-x`) with PETSc options (one dash, a word: `-ksp_type`).
+//! The rules, applied left to right:
+//!
+//! * everything after a bare `--` is PETSc's (the `--` itself is dropped);
+//! * a word with one dash, a letter after it and at least three characters (`-ksp_type`,
+//!   `-log_view`) is a PETSc option; `-v`, `-h` and `--n` stay with clap;
+//! * the word after a PETSc option is its value when it does not start with `-` (or is a
+//!   number such as `-1` or `-1e-3`), except after a *switch* (`-ksp_monitor`, `-ksp_view`,
+//!   `-log_view`, ...: names ending in `_view`, `_monitor`, `_converged_reason`, ... that are
+//!   normally given alone), which takes the next word only when it looks like a switch's value
+//!   (`true`/`false`/`0`/`1`/..., or a viewer such as `ascii:out.txt`, `draw`, `::ascii_info`),
+//!   so `-ksp_view case.toml` leaves `case.toml` to clap. When in doubt, put PETSc options
+//!   after `--`.
+
+use std::ops::Range;
+
+/// A command line split into the part for clap (starting with the program name) and the
+/// PETSc options (no program name).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SplitArgs {
+    /// Program name, subcommand and the program's own options, for clap.
+    pub clap: Vec<String>,
+    /// PETSc options and their values, in order, for `Petsc::init`.
+    pub petsc: Vec<String>,
+}
+
+/// Splits `args` (as from `std::env::args()`, program name first) into clap's and PETSc's.
+///
+/// ```
+/// use mps::petsc::options::split_args;
+/// let argv = ["mps", "poisson", "--n", "300", "-ksp_type", "cg", "-ksp_monitor", "-v"];
+/// let s = split_args(argv.iter().map(|s| s.to_string()));
+/// assert_eq!(s.clap, ["mps", "poisson", "--n", "300", "-v"]);
+/// assert_eq!(s.petsc, ["-ksp_type", "cg", "-ksp_monitor"]);
+/// ```
+pub fn split_args<I: IntoIterator<Item = String>>(args: I) -> SplitArgs {
+    let mut out = SplitArgs::default();
+    let mut it = args.into_iter().peekable();
+    if let Some(program) = it.next() {
+        out.clap.push(program);
+    }
+    while let Some(word) = it.next() {
+        if word == "--" {
+            out.petsc.extend(it.by_ref());
+            break;
+        }
+        if !is_petsc_option(&word) {
+            out.clap.push(word);
+            continue;
+        }
+        let takes_value = match it.peek() {
+            None => false,
+            Some(next) if is_switch(&word) => is_switch_value(next),
+            Some(next) => !next.starts_with('-') || is_number(next),
+        };
+        out.petsc.push(word);
+        if takes_value {
+            out.petsc.extend(it.next());
+        }
+    }
+    out
+}
+
+/// `-name` with a letter after the single dash and at least three characters.
+fn is_petsc_option(word: &str) -> bool {
+    let b = word.as_bytes();
+    b.len() >= 3 && b[0] == b'-' && b[1].is_ascii_alphabetic()
+}
+
+fn is_number(word: &str) -> bool {
+    word.parse::<f64>().is_ok()
+}
+
+/// Options usually given without a value (their value, when given, is a bool or a viewer).
+fn is_switch(option: &str) -> bool {
+    let name = option.trim_start_matches('-');
+    const SUFFIXES: &[&str] = &[
+        "_view",
+        "_view_pre",
+        "_monitor",
+        "_monitor_short",
+        "_monitor_true_residual",
+        "_monitor_singular_value",
+        "_converged_reason",
+        "_view_final_residual",
+        "_view_eigenvalues",
+        "_view_singularvalues",
+        "_error_if_not_converged",
+    ];
+    const NAMES: &[&str] = &[
+        "help",
+        "version",
+        "info",
+        "options_left",
+        "options_view",
+        "no_signal_handler",
+        "malloc_debug",
+        "malloc_dump",
+        "memory_view",
+        "log_trace",
+        "log_all",
+        "ksp_initial_guess_nonzero",
+    ];
+    NAMES.contains(&name) || SUFFIXES.iter().any(|s| name.ends_with(s))
+}
+
+/// A word that is a plausible value for a switch: a boolean or a PETSc viewer specification
+/// (`TYPE[:FILE][:FORMAT][:MODE]`).
+fn is_switch_value(word: &str) -> bool {
+    const BOOLS: &[&str] = &["true", "false", "yes", "no", "on", "off", "0", "1"];
+    const VIEWERS: &[&str] = &[
+        "ascii", "binary", "draw", "hdf5", "vtk", "socket", "saws", "glvis", "matlab", "stdout",
+        "stderr",
+    ];
+    let lower = word.to_ascii_lowercase();
+    if BOOLS.contains(&lower.as_str()) || lower.starts_with(':') {
+        return true;
+    }
+    let head = lower.split(':').next().unwrap_or("");
+    VIEWERS.contains(&head)
+}
+
+/// Rows `rank` owns when `global` rows are split over `size` ranks as PETSc does for
+/// `PETSC_DECIDE` (`PetscSplitOwnership`): `global / size` each, the first `global % size` ranks
+/// one more.
+///
+/// ```
+/// use mps::petsc::options::split_rows;
+/// assert_eq!(split_rows(10, 3, 0), 0..4);
+/// assert_eq!(split_rows(10, 3, 1), 4..7);
+/// assert_eq!(split_rows(10, 3, 2), 7..10);
+/// ```
+pub fn split_rows(global: usize, size: usize, rank: usize) -> Range<usize> {
+    let size = size.max(1);
+    let (q, r) = (global / size, global % size);
+    let start = rank * q + rank.min(r);
+    start..start + q + usize::from(rank < r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn split(words: &[&str]) -> SplitArgs {
+        split_args(
+            std::iter::once("mps")
+                .chain(words.iter().copied())
+                .map(String::from),
+        )
+    }
+
+    #[test]
+    fn options_with_values_anywhere_after_the_subcommand() {
+        let s = split(&[
+            "poisson",
+            "-ksp_type",
+            "cg",
+            "--n",
+            "300",
+            "-pc_type",
+            "hypre",
+        ]);
+        assert_eq!(s.clap, ["mps", "poisson", "--n", "300"]);
+        assert_eq!(s.petsc, ["-ksp_type", "cg", "-pc_type", "hypre"]);
+    }
+
+    #[test]
+    fn switches_do_not_eat_clap_words() {
+        let s = split(&["run", "-ksp_view", "case.toml", "-ksp_monitor", "--n", "3"]);
+        assert_eq!(s.clap, ["mps", "run", "case.toml", "--n", "3"]);
+        assert_eq!(s.petsc, ["-ksp_view", "-ksp_monitor"]);
+    }
+
+    #[test]
+    fn switches_take_viewer_and_bool_values() {
+        let s = split(&[
+            "poisson",
+            "-ksp_view",
+            "ascii:ksp.txt",
+            "-ksp_monitor",
+            "false",
+            "-log_view",
+            ":log.txt:ascii_info_detail",
+        ]);
+        assert_eq!(s.clap, ["mps", "poisson"]);
+        assert_eq!(
+            s.petsc,
+            [
+                "-ksp_view",
+                "ascii:ksp.txt",
+                "-ksp_monitor",
+                "false",
+                "-log_view",
+                ":log.txt:ascii_info_detail"
+            ]
+        );
+    }
+
+    #[test]
+    fn negative_numbers_are_values() {
+        let s = split(&["poisson", "-mat_shift", "-0.5", "-ksp_atol", "-1e-3", "-v"]);
+        assert_eq!(s.petsc, ["-mat_shift", "-0.5", "-ksp_atol", "-1e-3"]);
+        assert_eq!(s.clap, ["mps", "poisson", "-v"]);
+    }
+
+    #[test]
+    fn short_and_long_flags_stay_with_clap() {
+        let s = split(&[
+            "poisson",
+            "-h",
+            "-v",
+            "--help",
+            "--n=4",
+            "-ksp_rtol",
+            "1e-8",
+        ]);
+        assert_eq!(s.clap, ["mps", "poisson", "-h", "-v", "--help", "--n=4"]);
+        assert_eq!(s.petsc, ["-ksp_rtol", "1e-8"]);
+    }
+
+    #[test]
+    fn everything_after_double_dash_is_petsc() {
+        let s = split(&[
+            "poisson",
+            "--n",
+            "5",
+            "--",
+            "-ksp_view",
+            "x.toml",
+            "-v",
+            "--n",
+        ]);
+        assert_eq!(s.clap, ["mps", "poisson", "--n", "5"]);
+        assert_eq!(s.petsc, ["-ksp_view", "x.toml", "-v", "--n"]);
+    }
+
+    #[test]
+    fn option_followed_by_option_has_no_value() {
+        let s = split(&["poisson", "-ksp_typo", "-pc_type", "icc", "-options_left"]);
+        assert_eq!(s.petsc, ["-ksp_typo", "-pc_type", "icc", "-options_left"]);
+        assert_eq!(s.clap, ["mps", "poisson"]);
+    }
+
+    #[test]
+    fn split_rows_covers_every_row_once() {
+        for global in [0, 1, 7, 100, 1001] {
+            for size in 1..6 {
+                let ranges: Vec<_> = (0..size).map(|r| split_rows(global, size, r)).collect();
+                assert_eq!(ranges[0].start, 0);
+                assert_eq!(ranges[size - 1].end, global);
+                for w in ranges.windows(2) {
+                    assert_eq!(w[0].end, w[1].start);
+                    assert!(w[0].len() >= w[1].len() && w[0].len() <= w[1].len() + 1);
+                }
+            }
+        }
+    }
+}
