@@ -1,5 +1,6 @@
 //! The `Petsc` guard: `PetscInitialize` on creation, `PetscFinalize` on drop.
 
+use std::cell::RefCell;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::marker::PhantomData;
 use std::ops::Range;
@@ -36,6 +37,9 @@ const READ_AT_FINALIZE: &[&str] = &[
 pub struct Petsc {
     rank: usize,
     size: usize,
+    /// Options the program set with `set_default` (names without the dash): not the user's,
+    /// so not reported as unused.
+    defaults: RefCell<Vec<String>>,
     // PETSc keeps pointers into argv (PetscGetArgs): these must live until PetscFinalize.
     _args: Vec<CString>,
     _argv: Vec<*mut c_char>,
@@ -117,6 +121,7 @@ impl Petsc {
         Ok(Petsc {
             rank: rank as usize,
             size: size as usize,
+            defaults: RefCell::new(Vec::new()),
             _args: owned,
             _argv: argv,
             _not_send: PhantomData,
@@ -199,18 +204,22 @@ impl Petsc {
         if self.has_option(name)? {
             return Ok(false);
         }
-        let (name, value) = (option_name(name)?, cstring("option value", value)?);
+        let (c_name, c_value) = (option_name(name)?, cstring("option value", value)?);
         // SAFETY: valid C strings; PETSc copies them.
         check(unsafe {
-            ffi::PetscOptionsSetValue(std::ptr::null_mut(), name.as_ptr(), value.as_ptr())
+            ffi::PetscOptionsSetValue(std::ptr::null_mut(), c_name.as_ptr(), c_value.as_ptr())
         })?;
+        self.defaults
+            .borrow_mut()
+            .push(name.trim_start_matches('-').to_string());
         Ok(true)
     }
 
     /// Options in PETSc's database that nothing has used so far, as `-name value` (what
     /// `-options_left` reports at exit). Call it after the work is done, just before dropping
     /// the guard. Options PETSc reads only while finalising (`-malloc_dump`, `-memory_view`,
-    /// ...) are left out. Empty if PETSc cannot list them.
+    /// ...) and the program's own [`set_default`](Self::set_default)s are left out. Empty if
+    /// PETSc cannot list them.
     pub fn unused_options(&self) -> Vec<String> {
         let mut n: ffi::PetscInt = 0;
         let mut names: *mut *mut c_char = std::ptr::null_mut();
@@ -236,7 +245,9 @@ impl Petsc {
                 }
                 let name = CStr::from_ptr(name).to_string_lossy();
                 let name = name.trim_start_matches('-');
-                if READ_AT_FINALIZE.contains(&name) {
+                if READ_AT_FINALIZE.contains(&name)
+                    || self.defaults.borrow().iter().any(|d| d == name)
+                {
                     continue;
                 }
                 let value = values.add(i).read();

@@ -11,21 +11,45 @@
 //! Every PETSc error comes back as a [`PetscError`] carrying PETSc's own message. Nothing here
 //! is `Send` or `Sync`.
 //!
-//! ```no_run
-//! use mps::petsc::{Ksp, Matrix, Petsc, Vector};
+//! ```
+//! use mps::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
 //! use mps::sparse::CsrMatrix;
-//! # fn main() -> Result<(), mps::petsc::PetscError> {
-//! let petsc = Petsc::init(&["-ksp_type".into(), "cg".into()])?;
-//! // [2 -1; -1 2] x = [1, 1]  =>  x = [1, 1]
-//! let a = CsrMatrix { first_row: 0, global_rows: 2, row_ptr: vec![0, 2, 4],
-//!                     col: vec![0, 1, 0, 1], val: vec![2.0, -1.0, -1.0, 2.0] };
+//! # fn main() -> Result<(), PetscError> {
+//! let args = ["-ksp_type", "cg", "-pc_type", "jacobi", "-ksp_rtol", "1e-12"];
+//! let petsc = Petsc::init(&args.map(String::from))?;
+//! assert!(matches!(Petsc::init(&[]), Err(PetscError::AlreadyInitialized)));
+//!
+//! // [2 -1 0; -1 2 -1; 0 -1 2] x = [1, 0, 1]  =>  x = [1, 1, 1]
+//! let a = CsrMatrix { first_row: 0, global_rows: 3, row_ptr: vec![0, 2, 5, 7],
+//!                     col: vec![0, 1, 0, 1, 2, 1, 2],
+//!                     val: vec![2.0, -1.0, -1.0, 2.0, -1.0, -1.0, 2.0] };
 //! let a = Matrix::from_csr(&petsc, &a)?;
-//! let b = Vector::from_slice(&petsc, &[1.0, 1.0], 2)?;
-//! let mut x = Vector::zeros(&petsc, 2, 2)?;
+//! assert_eq!(a.type_name()?, "seqaij");
+//! let b = Vector::from_slice(&petsc, &[1.0, 0.0, 1.0], 3)?;
+//! let mut x = Vector::zeros(&petsc, 3, 3)?;
 //! let mut ksp = Ksp::new(&petsc)?;
 //! ksp.set_operators(&a)?;
+//! ksp.setup()?;
 //! let info = ksp.solve(&b, &mut x, false)?;
-//! assert!(info.reason.converged());
+//! assert!(info.reason.converged(), "{}", info.reason);
+//! assert!(info.iterations >= 1 && info.iterations <= 3); // CG: at most n steps
+//! let mut out = [0.0; 3];
+//! x.copy_to(&mut out)?;
+//! assert!(out.iter().all(|v| (v - 1.0).abs() < 1e-10), "{out:?}");
+//!
+//! // Warm start from the solution: nothing left to do.
+//! let again = ksp.solve(&b, &mut x, true)?;
+//! assert_eq!(again.iterations, 0);
+//! assert!(again.reason.converged(), "{}", again.reason);
+//!
+//! // Errors carry what went wrong, never a crash.
+//! assert!(matches!(x.copy_to(&mut [0.0; 2]), Err(PetscError::Length { .. })));
+//! let bad = CsrMatrix { first_row: 0, global_rows: 1, row_ptr: vec![0, 1],
+//!                       col: vec![5], val: vec![1.0] };
+//! assert!(matches!(Matrix::from_csr(&petsc, &bad), Err(PetscError::InvalidMatrix(_))));
+//! assert!(mps::petsc::pc_type_available(&petsc, "jacobi")?);
+//! assert!(!mps::petsc::pc_type_available(&petsc, "nonsense")?);
+//! assert!(petsc.unused_options().is_empty(), "{:?}", petsc.unused_options());
 //! # Ok(()) }
 //! ```
 //!

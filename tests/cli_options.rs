@@ -1,0 +1,257 @@
+//! How PETSc options reach PETSc through `mps`: anywhere after the subcommand, after `--`, in
+//! PETSC_OPTIONS, in an -options_file; bad values and unused options; `mps info`.
+
+use std::collections::HashMap;
+use std::process::{Command, Output};
+
+const MPS: &str = env!("CARGO_BIN_EXE_mps");
+
+struct Run {
+    output: Output,
+    stdout: String,
+    stderr: String,
+}
+
+fn mps_env(args: &[&str], petsc_options: Option<&str>) -> Run {
+    let mut cmd = Command::new(MPS);
+    cmd.args(args).env_remove("PETSC_OPTIONS");
+    if let Some(o) = petsc_options {
+        cmd.env("PETSC_OPTIONS", o);
+    }
+    let output = cmd.output().expect("run mps");
+    Run {
+        stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+        output,
+    }
+}
+
+fn mps(args: &[&str]) -> Run {
+    mps_env(args, None)
+}
+
+fn fields(stdout: &str) -> HashMap<String, String> {
+    stdout
+        .split_whitespace()
+        .filter_map(|w| w.split_once('='))
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+}
+
+fn ok(run: &Run) -> HashMap<String, String> {
+    assert!(
+        run.output.status.success(),
+        "mps failed:\n{}\n{}",
+        run.stdout,
+        run.stderr
+    );
+    fields(&run.stdout)
+}
+
+/// Killed by a signal (core dump) or aborted through MPI: what a bad option must never cause.
+fn assert_clean_failure(run: &Run, must_name: &str) {
+    let code = run.output.status.code();
+    assert!(
+        matches!(code, Some(c) if c != 0),
+        "expected a non-zero exit code, got {:?}\n{}",
+        run.output.status,
+        run.stderr
+    );
+    assert!(
+        run.stderr.contains(must_name),
+        "stderr does not name {must_name:?}:\n{}",
+        run.stderr
+    );
+    for banned in ["MPI_ABORT", "Caught signal", "core dumped", "panicked"] {
+        assert!(
+            !run.stderr.contains(banned),
+            "{banned} in stderr:\n{}",
+            run.stderr
+        );
+    }
+}
+
+#[test]
+fn petsc_options_anywhere_after_the_subcommand() {
+    let f = ok(&mps(&[
+        "poisson",
+        "-ksp_type",
+        "gmres",
+        "--n",
+        "12",
+        "-pc_type",
+        "jacobi",
+    ]));
+    assert_eq!(f["ksp_type"], "gmres");
+    assert_eq!(f["pc_type"], "jacobi");
+    assert_eq!(f["n"], "12");
+}
+
+#[test]
+fn petsc_options_after_double_dash() {
+    let f = ok(&mps(&[
+        "poisson",
+        "--n",
+        "12",
+        "--",
+        "-ksp_type",
+        "bcgs",
+        "-pc_type",
+        "sor",
+    ]));
+    assert_eq!(f["ksp_type"], "bcgs");
+    assert_eq!(f["pc_type"], "sor");
+}
+
+#[test]
+fn petsc_options_from_environment() {
+    let f = ok(&mps_env(
+        &["poisson", "--n", "12"],
+        Some("-ksp_type minres -pc_type jacobi"),
+    ));
+    assert_eq!(f["ksp_type"], "minres");
+    assert_eq!(f["pc_type"], "jacobi");
+}
+
+/// PETSC_OPTIONS is read before the command line, so the command line wins.
+#[test]
+fn command_line_overrides_environment() {
+    let f = ok(&mps_env(
+        &["poisson", "--n", "12", "-ksp_type", "cgs"],
+        Some("-ksp_type minres -pc_type jacobi"),
+    ));
+    assert_eq!(f["ksp_type"], "cgs");
+    assert_eq!(f["pc_type"], "jacobi");
+}
+
+#[test]
+fn petsc_options_from_file() {
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mps-options.txt");
+    std::fs::write(
+        &path,
+        "# solver for the test\n-ksp_type gmres\n-pc_type asm\n",
+    )
+    .unwrap();
+    let f = ok(&mps(&[
+        "poisson",
+        "--n",
+        "12",
+        "-options_file",
+        path.to_str().unwrap(),
+    ]));
+    assert_eq!(f["ksp_type"], "gmres");
+    assert_eq!(f["pc_type"], "asm");
+}
+
+#[test]
+fn missing_options_file_is_a_clean_error() {
+    let run = mps(&["poisson", "-options_file", "/nonexistent/mps-opts"]);
+    assert_clean_failure(&run, "/nonexistent/mps-opts");
+}
+
+#[test]
+fn bad_pc_type_names_the_value() {
+    let run = mps(&["poisson", "--n", "10", "-pc_type", "nonsense"]);
+    assert_clean_failure(&run, "nonsense");
+    assert!(run.stderr.contains("PC type"), "{}", run.stderr);
+}
+
+#[test]
+fn bad_ksp_type_names_the_value() {
+    let run = mps(&["poisson", "--n", "10", "-ksp_type", "nonsense"]);
+    assert_clean_failure(&run, "nonsense");
+    assert!(run.stderr.contains("KSP type"), "{}", run.stderr);
+}
+
+#[test]
+fn bad_number_names_the_value() {
+    let run = mps(&["poisson", "--n", "10", "-ksp_rtol", "tiny"]);
+    assert_clean_failure(&run, "tiny");
+}
+
+#[test]
+fn unused_option_is_warned_about() {
+    let run = mps(&["poisson", "--n", "10", "-ksp_typo", "cg"]);
+    ok(&run);
+    assert!(
+        run.stderr.contains("warning") && run.stderr.contains("-ksp_typo cg"),
+        "{}",
+        run.stderr
+    );
+}
+
+/// The command's own defaults (here -ksp_rtol, which preonly never reads) are not the user's
+/// typos; and an explicit -options_left 0 silences the report.
+#[test]
+fn no_warning_for_defaults_or_when_silenced() {
+    let run = mps(&[
+        "poisson",
+        "--n",
+        "10",
+        "-ksp_type",
+        "preonly",
+        "-pc_type",
+        "lu",
+    ]);
+    ok(&run);
+    assert!(!run.stderr.contains("warning"), "{}", run.stderr);
+    let run = mps(&[
+        "poisson",
+        "--n",
+        "10",
+        "-ksp_typo",
+        "cg",
+        "-options_left",
+        "0",
+    ]);
+    ok(&run);
+    assert!(!run.stderr.contains("ksp_typo"), "{}", run.stderr);
+}
+
+#[test]
+fn ksp_monitor_and_view() {
+    let run = mps(&["poisson", "-ksp_monitor", "--n", "10", "-ksp_view"]);
+    let f = ok(&run);
+    assert_eq!(f["n"], "10", "-ksp_monitor must not take --n as its value");
+    assert!(run.stdout.contains("KSP Residual norm"), "{}", run.stdout);
+    assert!(run.stdout.contains("KSP Object"), "{}", run.stdout);
+    assert!(!run.stderr.contains("warning"), "{}", run.stderr);
+}
+
+#[test]
+fn log_view() {
+    let run = mps(&["poisson", "--n", "10", "-log_view"]);
+    ok(&run);
+    assert!(run.stdout.contains("Performance Summary"), "{}", run.stdout);
+    assert!(run.stdout.contains("KSPSolve"), "{}", run.stdout);
+}
+
+#[test]
+fn info_lists_hypre() {
+    let run = mps(&["info"]);
+    ok(&run);
+    let line = |name: &str| {
+        run.stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} line in:\n{}", run.stdout))
+            .to_string()
+    };
+    assert!(line("hypre").ends_with(" available"), "{}", line("hypre"));
+    assert!(line("icc").ends_with(" available"));
+    assert!(
+        run.stdout.contains("Petsc Release Version 3."),
+        "{}",
+        run.stdout
+    );
+    assert!(run.stdout.contains("32 bits"));
+    assert!(run.stdout.contains("real, precision double"));
+}
+
+#[test]
+fn help_needs_no_petsc_and_mentions_its_options() {
+    let run = mps(&["poisson", "--help"]);
+    ok(&run);
+    assert!(run.stdout.contains("--n"));
+    assert!(run.stdout.contains("PETSC_OPTIONS"));
+}
