@@ -19,6 +19,8 @@ pub mod model;
 pub mod neighbours;
 pub mod operators;
 pub mod particles;
+pub mod petsc;
+pub mod poisson;
 pub mod pressure;
 pub mod run;
 pub mod sparse;
