@@ -20,6 +20,7 @@ pub mod neighbours;
 pub mod operators;
 pub mod particles;
 pub mod petsc;
+pub mod petsc_solver;
 pub mod poisson;
 pub mod pressure;
 pub mod run;

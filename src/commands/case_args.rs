@@ -1,0 +1,64 @@
+//! The case-file arguments shared by `mps run` and `mps check`, and their loading.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use mps::case::{Case, CaseError};
+use mps::weight::Weight;
+
+/// Exit status for a case that is not valid (bad key, value or file).
+pub const BAD_CASE: u8 = 2;
+
+/// A weight function as the command line names it.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum WeightArg {
+    /// Eq. (4): re/r − 1.
+    Standard,
+    /// Eq. (7): ln(re/r).
+    Log,
+    /// Kondo & Koshizuka: re/r + r/re − 2.
+    KondoKoshizuka,
+}
+
+impl From<WeightArg> for Weight {
+    fn from(w: WeightArg) -> Weight {
+        match w {
+            WeightArg::Standard => Weight::Standard,
+            WeightArg::Log => Weight::Log,
+            WeightArg::KondoKoshizuka => Weight::KondoKoshizuka,
+        }
+    }
+}
+
+/// A case file and the overrides of the paper's variants.
+#[derive(Debug, Args)]
+pub struct CaseArgs {
+    /// The case file (TOML; see cases/README.md).
+    pub case: PathBuf,
+    /// Override the weight function.
+    #[arg(long, value_enum)]
+    pub weight: Option<WeightArg>,
+    /// Turn the paper's influence-radius reduction off (pressure operators at 4.0 l0).
+    #[arg(long)]
+    pub no_reduction: bool,
+    /// Override the end time, s.
+    #[arg(long, value_name = "T")]
+    pub end_time: Option<f64>,
+}
+
+impl CaseArgs {
+    /// Reads, validates and overrides the case.
+    pub fn load(&self) -> Result<Case, CaseError> {
+        let mut case = Case::from_file(&self.case)?;
+        if let Some(w) = self.weight {
+            case.set_weight(w.into());
+        }
+        if self.no_reduction {
+            case.set_radius_reduction(false);
+        }
+        if let Some(t) = self.end_time {
+            case.set_end_time(t)?;
+        }
+        Ok(case)
+    }
+}

@@ -1,0 +1,91 @@
+//! The pressure equation solved by PETSc: the [`PressureSolver`] the time step uses.
+//!
+//! Each step builds a new PETSc matrix from the step's CSR (its sparsity changes every step) and
+//! hands it to one KSP that lives for the whole run, so the Krylov method, the preconditioner
+//! and their tolerances are whatever the user's PETSc options say, set once.
+
+use crate::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
+use crate::pressure::{PressureError, PressureSolver, SolveStats};
+use crate::sparse::CsrMatrix;
+use std::time::Instant;
+
+/// PETSc's KSP as the pressure solver.
+pub struct PetscPressureSolver<'p> {
+    petsc: &'p Petsc,
+    ksp: Ksp<'p>,
+}
+
+impl From<PetscError> for PressureError {
+    fn from(e: PetscError) -> Self {
+        PressureError::Solver(e.to_string())
+    }
+}
+
+/// The options a run uses where the user gives none: CG with incomplete Cholesky (block
+/// Jacobi with ICC blocks under MPI, where PETSc's ICC is sequential), a relative tolerance of
+/// 1e-8 and an iteration cap.
+pub fn set_default_options(petsc: &Petsc) -> Result<(), PetscError> {
+    petsc.set_default("-ksp_type", "cg")?;
+    if petsc.size() == 1 {
+        petsc.set_default("-pc_type", "icc")?;
+    } else if petsc.set_default("-pc_type", "bjacobi")? {
+        petsc.set_default("-sub_pc_type", "icc")?;
+    }
+    petsc.set_default("-ksp_rtol", "1e-8")?;
+    petsc.set_default("-ksp_max_it", "10000")?;
+    Ok(())
+}
+
+impl<'p> PetscPressureSolver<'p> {
+    /// A KSP configured from the options database (call [`set_default_options`] first to fill
+    /// in the defaults).
+    pub fn new(petsc: &'p Petsc) -> Result<Self, PetscError> {
+        Ok(PetscPressureSolver {
+            petsc,
+            ksp: Ksp::new(petsc)?,
+        })
+    }
+
+    /// The KSP and PC types in use, e.g. (`cg`, `icc`).
+    pub fn types(&self) -> Result<(String, String), PetscError> {
+        Ok((self.ksp.type_name()?, self.ksp.pc_type_name()?))
+    }
+}
+
+impl PressureSolver for PetscPressureSolver<'_> {
+    fn solve(
+        &mut self,
+        a: &CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError> {
+        if a.global_rows == 0 {
+            // Every particle is on the free surface (a splash, say): nothing to solve.
+            return Ok(SolveStats {
+                converged: true,
+                reason: "EMPTY".into(),
+                ..SolveStats::default()
+            });
+        }
+        let t = Instant::now();
+        let mut m = Matrix::from_csr(self.petsc, a)?;
+        // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
+        m.set_symmetric(true)?;
+        self.ksp.set_operators(&m)?;
+        let bv = Vector::from_slice(self.petsc, b, a.global_rows)?;
+        let mut xv = Vector::from_slice(self.petsc, x, a.global_rows)?;
+        self.ksp.setup()?;
+        let setup_seconds = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let info = self.ksp.solve(&bv, &mut xv, true)?;
+        xv.copy_to(x)?;
+        Ok(SolveStats {
+            iterations: info.iterations,
+            converged: info.reason.converged(),
+            reason: info.reason.name,
+            residual: info.residual_norm,
+            setup_seconds,
+            solve_seconds: t.elapsed().as_secs_f64(),
+        })
+    }
+}
