@@ -4,4 +4,5 @@
 //! free-surface flow, with the standard, logarithmic (Kakuda et al.) and Kondo–Koshizuka weight
 //! functions, and its pressure Poisson equation solved by PETSc.
 
+pub mod output;
 pub mod sparse;

@@ -1,0 +1,137 @@
+//! The output folder: the names of the files a run writes, and the policy for reusing a folder.
+//!
+//! A folder holds at most one run. [`prepare_output_dir`] creates it if needed, refuses one that
+//! already holds a run's output unless asked to overwrite (and then removes only the files a run
+//! writes, never anything else), and checks up front that files can be written there, so a bad
+//! folder is reported before the run starts rather than at the first output.
+
+use std::fs::{self, OpenOptions};
+use std::io::{self, Write};
+use std::path::Path;
+
+use super::atomic::is_temporary_name;
+use super::checkpoint::is_checkpoint_name;
+use super::OutputError;
+
+/// The run record.
+pub const RUN_JSON: &str = "run.json";
+/// The particle-file collection.
+pub const PVD_FILE: &str = "particles.pvd";
+/// The per-step history.
+pub const STEPS_CSV: &str = "steps.csv";
+
+/// Files whose presence means the folder holds a run's output.
+pub const RUN_MARKERS: &[&str] = &[RUN_JSON, PVD_FILE, STEPS_CSV];
+
+/// The particle file of output number `counter`.
+///
+/// ```
+/// assert_eq!(mps::output::vtu_name(7), "particles_00007.vtu");
+/// assert!(mps::output::is_vtu_name("particles_00007.vtu"));
+/// assert!(mps::output::is_vtu_name("particles_1234567.vtu"));
+/// assert!(!mps::output::is_vtu_name("particles_notes.vtu"));
+/// ```
+pub fn vtu_name(counter: u64) -> String {
+    format!("particles_{counter:05}.vtu")
+}
+
+/// Whether `name` is a particle file name written by [`vtu_name`].
+pub fn is_vtu_name(name: &str) -> bool {
+    name.strip_prefix("particles_")
+        .and_then(|s| s.strip_suffix(".vtu"))
+        .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Whether `name` is a file a run writes (and so may be removed when overwriting): the markers,
+/// particle files, checkpoints and temporaries left by a killed run.
+pub fn is_run_output_name(name: &str) -> bool {
+    RUN_MARKERS.contains(&name)
+        || is_vtu_name(name)
+        || is_checkpoint_name(name)
+        || is_temporary_name(name)
+}
+
+/// Prepares `dir` for a new run.
+///
+/// - creates it (and its parents) if missing;
+/// - if it holds a run's output (one of [`RUN_MARKERS`] or a checkpoint exists):
+///   refuses with [`OutputError::DirInUse`], or with `overwrite` removes the run's files
+///   ([`is_run_output_name`]) and leaves every other file alone;
+/// - checks that a file can be created, written and removed there.
+pub fn prepare_output_dir(dir: &Path, overwrite: bool) -> Result<(), OutputError> {
+    match fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => {
+            return Err(OutputError::NotADirectory {
+                path: dir.to_owned(),
+            })
+        }
+        Ok(_) => {}
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            fs::create_dir_all(dir).map_err(|source| OutputError::CannotCreateDir {
+                path: dir.to_owned(),
+                source,
+            })?;
+        }
+        Err(source) => {
+            return Err(OutputError::CannotCreateDir {
+                path: dir.to_owned(),
+                source,
+            })
+        }
+    }
+
+    let mut names = Vec::new();
+    for entry in fs::read_dir(dir).map_err(|e| OutputError::io("list", dir, e))? {
+        let entry = entry.map_err(|e| OutputError::io("list", dir, e))?;
+        if let Some(name) = entry.file_name().to_str() {
+            names.push(name.to_owned());
+        }
+    }
+    names.sort();
+    let marker = names
+        .iter()
+        .find(|n| RUN_MARKERS.contains(&n.as_str()) || is_checkpoint_name(n));
+    if let Some(marker) = marker {
+        if !overwrite {
+            return Err(OutputError::DirInUse {
+                path: dir.to_owned(),
+                marker: marker.clone(),
+            });
+        }
+    }
+    if overwrite {
+        for name in names.iter().filter(|n| is_run_output_name(n)) {
+            let path = dir.join(name);
+            // Only plain files: a folder that happens to match a name is not ours.
+            if fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
+                fs::remove_file(&path).map_err(|e| OutputError::io("remove", &path, e))?;
+            }
+        }
+    }
+    check_writable(dir)
+}
+
+/// Creates, writes, syncs and removes a probe file in `dir`.
+fn check_writable(dir: &Path) -> Result<(), OutputError> {
+    let probe = dir.join(format!(".mps-write-probe-{}", std::process::id()));
+    let not_writable = |source| OutputError::NotWritable {
+        path: dir.to_owned(),
+        source,
+    };
+    let result = OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(&probe)
+        .and_then(|mut f| {
+            f.write_all(b"mps")?;
+            f.sync_all()
+        });
+    match result {
+        Ok(()) => fs::remove_file(&probe).map_err(not_writable),
+        Err(e) => {
+            let _ = fs::remove_file(&probe);
+            Err(not_writable(e))
+        }
+    }
+}

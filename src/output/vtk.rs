@@ -1,0 +1,517 @@
+//! Particle files for ParaView and pyvista: one XML UnstructuredGrid (`.vtu`) per output time,
+//! binary and zlib-compressed, written with vtkio, and the `.pvd` collection ([`Pvd`]) that lists
+//! them with their simulated times.
+//!
+//! Layout of a `.vtu` written by [`write_vtu`]:
+//! - points: the particle positions, `Float64`, 3 components (z = 0 in 2D);
+//! - cells: one `VTK_VERTEX` cell per particle, so ParaView draws the points with any
+//!   representation (without cells it shows nothing in "Surface");
+//! - point arrays `pressure` (Float64, the active scalars), `velocity` (Float64, 3 components,
+//!   the active vectors), `number_density` (Float64), `particle_type` (Int32, see
+//!   [`crate::output::FLUID`]), `free_surface` (Int32) and `id` (Int64);
+//! - field data `TimeValue` (the frame's time, the name VTK readers look for when a `.vtu` is
+//!   opened on its own). vtkio has no field-data support, so this one element is written and read
+//!   here, as ASCII in shortest round-trip form.
+//!
+//! Every file is written atomically (see [`crate::output::write_atomic`]).
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, IOBuffer, Piece,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
+};
+use vtkio::xml::Compressor;
+
+use super::atomic::{format_f64, write_atomic_bytes};
+use super::{Frame, OutputError};
+
+/// zlib level for `.vtu` arrays. Particle coordinates and pressures have noisy mantissas that
+/// barely compress at any level, while ids, types and cell arrays compress well even at level 1;
+/// so the fastest level costs little size and keeps output cheap for large runs.
+pub const VTU_COMPRESSION_LEVEL: u32 = 1;
+
+/// Name of the field-data array holding the frame time.
+const TIME_ARRAY: &str = "TimeValue";
+
+/// Writes `frame` to `path` as a binary, zlib-compressed XML UnstructuredGrid (see the module
+/// documentation for the layout), atomically.
+pub fn write_vtu(path: &Path, frame: &Frame) -> Result<(), OutputError> {
+    let bytes = encode_vtu(path, frame)?;
+    write_atomic_bytes(path, &bytes)
+}
+
+/// Encodes `frame` as the bytes of a `.vtu` file; `path` only names the file in errors.
+pub fn encode_vtu(path: &Path, frame: &Frame) -> Result<Vec<u8>, OutputError> {
+    frame.check_lengths(path)?;
+    let n = frame.len() as u64;
+    let flat = |v: &[[f64; 3]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
+    let vtk = Vtk {
+        version: Version::new_xml(1, 0),
+        byte_order: ByteOrder::LittleEndian,
+        title: String::new(),
+        file_path: None,
+        data: DataSet::inline(UnstructuredGridPiece {
+            points: flat(&frame.positions).into(),
+            cells: Cells {
+                cell_verts: VertexNumbers::XML {
+                    connectivity: (0..n).collect(),
+                    offsets: (1..=n).collect(),
+                },
+                types: vec![CellType::Vertex; frame.len()],
+            },
+            data: Attributes {
+                point: vec![
+                    Attribute::scalars("pressure", 1).with_data(frame.pressure.clone()),
+                    Attribute::vectors("velocity").with_data(flat(&frame.velocity)),
+                    Attribute::generic("number_density", 1).with_data(frame.number_density.clone()),
+                    Attribute::generic("particle_type", 1).with_data(frame.particle_type.clone()),
+                    Attribute::generic("free_surface", 1).with_data(frame.free_surface.clone()),
+                    Attribute::generic("id", 1).with_data(frame.id.clone()),
+                ],
+                cell: vec![],
+            },
+        }),
+    };
+    let vtk_err = |e: &dyn std::fmt::Display| OutputError::Vtk {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let file = vtk
+        .try_into_xml_format(Compressor::ZLib, VTU_COMPRESSION_LEVEL)
+        .map_err(|e| vtk_err(&e))?;
+    let mut xml = Vec::new();
+    file.write(&mut xml).map_err(|e| vtk_err(&e))?;
+    let mut xml = String::from_utf8(xml).map_err(|e| vtk_err(&e))?;
+
+    // vtkio leaves out `NumberOfPoints`/`NumberOfCells` when they are 0, and VTK's reader
+    // rejects a piece without them; spell them out for an empty frame.
+    if frame.is_empty() {
+        xml = xml.replacen(
+            "<Piece>",
+            r#"<Piece NumberOfPoints="0" NumberOfCells="0">"#,
+            1,
+        );
+    }
+    let mut field = String::new();
+    let _ = write!(
+        field,
+        r#"<UnstructuredGrid><FieldData><DataArray type="Float64" Name="{TIME_ARRAY}" NumberOfTuples="1" format="ascii">{}</DataArray></FieldData>"#,
+        format_f64(frame.time)
+    );
+    if !xml.contains("<UnstructuredGrid>") {
+        return Err(vtk_err(&"vtkio wrote no <UnstructuredGrid> element"));
+    }
+    xml = xml.replacen("<UnstructuredGrid>", &field, 1);
+    let mut bytes = br#"<?xml version="1.0"?>"#.to_vec();
+    bytes.push(b'\n');
+    bytes.extend_from_slice(xml.as_bytes());
+    bytes.push(b'\n');
+    Ok(bytes)
+}
+
+/// Reads a `.vtu` file written by [`write_vtu`] back into a [`Frame`], bit for bit.
+///
+/// Errors name the file: missing or unreadable ([`OutputError::Io`]), not VTK XML, corrupt or
+/// truncated ([`OutputError::Vtk`]), not one inline UnstructuredGrid piece
+/// ([`OutputError::VtkLayout`]), or an array missing or of the wrong type or shape
+/// ([`OutputError::MissingArray`], [`OutputError::ArrayShape`]).
+pub fn read_vtu(path: &Path) -> Result<Frame, OutputError> {
+    let bytes = fs::read(path).map_err(|e| OutputError::io("read", path, e))?;
+    decode_vtu(path, &bytes)
+}
+
+/// Decodes the bytes of a `.vtu` file (see [`read_vtu`]); `path` only names the file in errors.
+pub fn decode_vtu(path: &Path, bytes: &[u8]) -> Result<Frame, OutputError> {
+    let time = read_time_value(path, bytes)?;
+    // vtkio's parser is a third-party decoder of untrusted bytes; a malformed file must give an
+    // error, never take the run down, so a panic inside it is turned into an error too.
+    let parsed = std::panic::catch_unwind(|| Vtk::parse_xml(bytes));
+    let vtk = match parsed {
+        Ok(Ok(vtk)) => vtk,
+        Ok(Err(e)) => {
+            return Err(OutputError::Vtk {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })
+        }
+        Err(_) => {
+            return Err(OutputError::Vtk {
+                path: path.to_owned(),
+                message: "the VTK XML decoder failed on malformed content".to_owned(),
+            })
+        }
+    };
+    let layout = |message: String| OutputError::VtkLayout {
+        path: path.to_owned(),
+        message,
+    };
+    let mut pieces = match vtk.data {
+        DataSet::UnstructuredGrid { pieces, .. } => pieces,
+        other => {
+            return Err(layout(format!(
+                "holds a {} data set, expected an UnstructuredGrid",
+                data_set_kind(&other)
+            )))
+        }
+    };
+    if pieces.len() != 1 {
+        return Err(layout(format!(
+            "has {} pieces, expected exactly 1",
+            pieces.len()
+        )));
+    }
+    let piece = match pieces.pop() {
+        Some(Piece::Inline(p)) => *p,
+        _ => return Err(layout("its piece is not stored inline".to_owned())),
+    };
+    let UnstructuredGridPiece { points, data, .. } = piece;
+
+    let mut arrays: Vec<(String, usize, IOBuffer)> = data
+        .point
+        .into_iter()
+        .map(|a| match a {
+            Attribute::DataArray(d) => {
+                let comps = d.num_comp();
+                (d.name, comps, d.data)
+            }
+            Attribute::Field { name, .. } => (name, 0, IOBuffer::default()),
+        })
+        .collect();
+    let present = arrays
+        .iter()
+        .map(|a| a.0.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+
+    let positions = take_f64(path, "Points", 3, (3, points))?;
+    let n = positions.len() / 3;
+    let mut take =
+        |name: &str| -> Result<(usize, IOBuffer), OutputError> {
+            let i = arrays.iter().position(|a| a.0 == name).ok_or_else(|| {
+                OutputError::MissingArray {
+                    path: path.to_owned(),
+                    name: name.to_owned(),
+                    present: present.clone(),
+                }
+            })?;
+            let (_, comps, buf) = arrays.swap_remove(i);
+            Ok((comps, buf))
+        };
+    let pressure = take_f64(path, "pressure", 1, take("pressure")?)?;
+    let velocity = take_f64(path, "velocity", 3, take("velocity")?)?;
+    let number_density = take_f64(path, "number_density", 1, take("number_density")?)?;
+    let particle_type = take_i32(path, "particle_type", take("particle_type")?)?;
+    let free_surface = take_i32(path, "free_surface", take("free_surface")?)?;
+    let id = match take("id")? {
+        (1, IOBuffer::I64(v)) => v,
+        (c, b) => return Err(shape(path, "id", "Int64 with 1 component", c, &b)),
+    };
+    let triples =
+        |v: Vec<f64>| -> Vec<[f64; 3]> { v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect() };
+    let frame = Frame {
+        time,
+        positions: triples(positions),
+        pressure,
+        velocity: triples(velocity),
+        number_density,
+        particle_type,
+        free_surface,
+        id,
+    };
+    debug_assert_eq!(frame.len(), n);
+    frame.check_lengths(path)?;
+    Ok(frame)
+}
+
+fn shape(path: &Path, name: &str, expected: &str, comps: usize, buf: &IOBuffer) -> OutputError {
+    OutputError::ArrayShape {
+        path: path.to_owned(),
+        name: name.to_owned(),
+        expected: expected.to_owned(),
+        found: format!("{:?} with {comps} component(s)", buf.scalar_type()),
+    }
+}
+
+fn take_f64(
+    path: &Path,
+    name: &str,
+    comps: usize,
+    array: (usize, IOBuffer),
+) -> Result<Vec<f64>, OutputError> {
+    match array {
+        (c, IOBuffer::F64(v)) if c == comps && v.len() % comps == 0 => Ok(v),
+        (c, b) => Err(shape(
+            path,
+            name,
+            &format!("Float64 with {comps} component(s)"),
+            c,
+            &b,
+        )),
+    }
+}
+
+fn take_i32(path: &Path, name: &str, array: (usize, IOBuffer)) -> Result<Vec<i32>, OutputError> {
+    match array {
+        (1, IOBuffer::I32(v)) => Ok(v),
+        (c, b) => Err(shape(path, name, "Int32 with 1 component", c, &b)),
+    }
+}
+
+fn data_set_kind(d: &DataSet) -> &'static str {
+    match d {
+        DataSet::ImageData { .. } => "ImageData",
+        DataSet::StructuredGrid { .. } => "StructuredGrid",
+        DataSet::RectilinearGrid { .. } => "RectilinearGrid",
+        DataSet::UnstructuredGrid { .. } => "UnstructuredGrid",
+        DataSet::PolyData { .. } => "PolyData",
+        DataSet::Field { .. } => "Field",
+    }
+}
+
+/// Finds the `TimeValue` field-data array that [`encode_vtu`] writes and parses its value.
+fn read_time_value(path: &Path, bytes: &[u8]) -> Result<f64, OutputError> {
+    let missing = || OutputError::MissingArray {
+        path: path.to_owned(),
+        name: format!("{TIME_ARRAY} (field data)"),
+        present: "see the file".to_owned(),
+    };
+    // The field data sits before the first piece; search only the head of the file.
+    let head_end = find(bytes, b"<Piece").unwrap_or(bytes.len());
+    let head = &bytes[..head_end];
+    let key = format!(r#"Name="{TIME_ARRAY}""#);
+    let at = find(head, key.as_bytes()).ok_or_else(missing)?;
+    let rest = &head[at..];
+    let open = find(rest, b">").ok_or_else(missing)? + 1;
+    let close = find(rest, b"</DataArray>").ok_or_else(missing)?;
+    if close < open {
+        return Err(missing());
+    }
+    let text = String::from_utf8_lossy(&rest[open..close]);
+    text.trim()
+        .parse::<f64>()
+        .map_err(|_| OutputError::ArrayShape {
+            path: path.to_owned(),
+            name: TIME_ARRAY.to_owned(),
+            expected: "one number".to_owned(),
+            found: format!("`{}`", text.trim()),
+        })
+}
+
+fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    hay.windows(needle.len()).position(|w| w == needle)
+}
+
+/// One entry of a `.pvd` collection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PvdEntry {
+    /// Simulated time (as pushed; after [`Pvd::read`], as written at the collection's precision).
+    pub time: f64,
+    /// File name relative to the `.pvd` file's folder.
+    pub file: String,
+}
+
+/// A ParaView data collection (`particles.pvd`) listing the particle files with their times,
+/// so ParaView's and pyvista's time controls show simulated time.
+///
+/// The whole file is rewritten atomically at every [`Pvd::push`], so it is always complete.
+/// Times are written with a fixed number of decimals ([`Pvd::DEFAULT_DECIMALS`] unless changed
+/// with [`Pvd::with_decimals`]); each new time must be greater than the previous one at that
+/// precision.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("particles.pvd");
+/// let mut pvd = mps::output::Pvd::new(&path);
+/// pvd.push(0.0, "particles_00000.vtu").unwrap();
+/// pvd.push(0.05, "particles_00001.vtu").unwrap();
+/// let text = std::fs::read_to_string(&path).unwrap();
+/// assert!(text.contains(r#"timestep="0.050000" group="" part="0" file="particles_00001.vtu""#));
+/// let back = mps::output::Pvd::read(&path).unwrap();
+/// assert_eq!(back.entries(), pvd.entries());
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pvd {
+    path: PathBuf,
+    decimals: usize,
+    entries: Vec<PvdEntry>,
+}
+
+impl Pvd {
+    /// Decimals of the times written by default: microsecond resolution, far finer than any
+    /// output interval of a particle simulation.
+    pub const DEFAULT_DECIMALS: usize = 6;
+
+    /// An empty collection that will be written to `path` (nothing is written until a push).
+    pub fn new(path: &Path) -> Pvd {
+        Pvd {
+            path: path.to_owned(),
+            decimals: Self::DEFAULT_DECIMALS,
+            entries: Vec::new(),
+        }
+    }
+
+    /// Sets the number of decimals of the written times.
+    pub fn with_decimals(mut self, decimals: usize) -> Pvd {
+        self.decimals = decimals;
+        self
+    }
+
+    /// The collection's file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The listed files, in order.
+    pub fn entries(&self) -> &[PvdEntry] {
+        &self.entries
+    }
+
+    /// Lists `file` (relative to the `.pvd` file's folder) at `time` and rewrites the collection.
+    pub fn push(&mut self, time: f64, file: &str) -> Result<(), OutputError> {
+        let rounded = self.round(time);
+        if let Some(last) = self.entries.last() {
+            if rounded.partial_cmp(&self.round(last.time)) != Some(std::cmp::Ordering::Greater) {
+                return Err(OutputError::PvdTimeOrder {
+                    path: self.path.clone(),
+                    time,
+                    previous: last.time,
+                    decimals: self.decimals,
+                });
+            }
+        } else if !time.is_finite() {
+            return Err(OutputError::PvdTimeOrder {
+                path: self.path.clone(),
+                time,
+                previous: f64::NAN,
+                decimals: self.decimals,
+            });
+        }
+        self.entries.push(PvdEntry {
+            time,
+            file: file.to_owned(),
+        });
+        let written = self.write();
+        if written.is_err() {
+            self.entries.pop();
+        }
+        written
+    }
+
+    /// Keeps the first `len` entries (on resume: as many as the checkpoint's output counter) and
+    /// rewrites the collection.
+    pub fn truncate(&mut self, len: usize) -> Result<(), OutputError> {
+        self.entries.truncate(len);
+        self.write()
+    }
+
+    fn round(&self, t: f64) -> f64 {
+        // Compare as written, so two times that print alike are caught.
+        format!("{t:.*}", self.decimals).parse().unwrap_or(t)
+    }
+
+    /// The collection as XML text.
+    pub fn to_xml(&self) -> String {
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" \
+             byte_order=\"LittleEndian\">\n  <Collection>\n",
+        );
+        for e in &self.entries {
+            let _ = writeln!(
+                s,
+                "    <DataSet timestep=\"{:.*}\" group=\"\" part=\"0\" file=\"{}\"/>",
+                self.decimals,
+                e.time,
+                xml_escape(&e.file)
+            );
+        }
+        s.push_str("  </Collection>\n</VTKFile>\n");
+        s
+    }
+
+    /// Writes the collection atomically.
+    pub fn write(&self) -> Result<(), OutputError> {
+        write_atomic_bytes(&self.path, self.to_xml().as_bytes())
+    }
+
+    /// Reads a collection (one written by [`Pvd::write`], or any PVD with `timestep` and `file`
+    /// attributes on its `DataSet` elements). The decimals of the first time are kept for
+    /// further pushes.
+    pub fn read(path: &Path) -> Result<Pvd, OutputError> {
+        let text = fs::read_to_string(path).map_err(|e| OutputError::io("read", path, e))?;
+        let bad = |message: String| OutputError::Pvd {
+            path: path.to_owned(),
+            message,
+        };
+        if !text.contains("<Collection") {
+            return Err(bad("no <Collection> element".to_owned()));
+        }
+        if !text.trim_end().ends_with("</VTKFile>") {
+            return Err(bad(
+                "it does not end with </VTKFile> (truncated?)".to_owned()
+            ));
+        }
+        let mut entries = Vec::new();
+        let mut decimals = None;
+        for (k, chunk) in text.split("<DataSet").skip(1).enumerate() {
+            let tag = chunk
+                .split_once('>')
+                .map(|(t, _)| t)
+                .ok_or_else(|| bad(format!("DataSet {} is not closed", k + 1)))?;
+            let ts = attribute(tag, "timestep")
+                .ok_or_else(|| bad(format!("DataSet {} has no timestep", k + 1)))?;
+            let time: f64 = ts
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("DataSet {} has timestep `{ts}`", k + 1)))?;
+            let file = attribute(tag, "file")
+                .ok_or_else(|| bad(format!("DataSet {} has no file", k + 1)))?;
+            decimals.get_or_insert_with(|| ts.split_once('.').map_or(0, |(_, d)| d.len()));
+            entries.push(PvdEntry {
+                time,
+                file: xml_unescape(&file),
+            });
+        }
+        Ok(Pvd {
+            path: path.to_owned(),
+            decimals: decimals.unwrap_or(Self::DEFAULT_DECIMALS),
+            entries,
+        })
+    }
+}
+
+/// The value of `name="..."` inside a tag's text.
+fn attribute(tag: &str, name: &str) -> Option<String> {
+    let key = format!("{name}=\"");
+    let mut from = 0;
+    while let Some(i) = tag[from..].find(&key) {
+        let at = from + i;
+        // Must be a whole attribute name, not the tail of another (e.g. `xfile=`).
+        let whole = at == 0 || tag[..at].ends_with(char::is_whitespace);
+        let start = at + key.len();
+        if whole {
+            let end = tag[start..].find('"')?;
+            return Some(tag[start..start + end].to_owned());
+        }
+        from = start;
+    }
+    None
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+fn xml_unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
+}
