@@ -88,14 +88,17 @@ pub fn prepare_output_dir(dir: &Path, overwrite: bool) -> Result<(), OutputError
         }
     }
     names.sort();
-    let marker = names
+    // Name the most telling marker: a run file first, else a checkpoint.
+    let marker = RUN_MARKERS
         .iter()
-        .find(|n| RUN_MARKERS.contains(&n.as_str()) || is_checkpoint_name(n));
+        .find(|m| names.iter().any(|n| n == *m))
+        .map(|m| (*m).to_owned())
+        .or_else(|| names.iter().find(|n| is_checkpoint_name(n)).cloned());
     if let Some(marker) = marker {
         if !overwrite {
             return Err(OutputError::DirInUse {
                 path: dir.to_owned(),
-                marker: marker.clone(),
+                marker,
             });
         }
     }
