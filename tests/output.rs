@@ -679,24 +679,62 @@ fn output_dir_that_cannot_be_created_or_written_is_reported() {
     assert!(matches!(e, OutputError::CannotCreateDir { .. }), "{e}");
     assert!(e.to_string().contains("regular_file/out"), "{e}");
 
-    // A read-only folder: root bypasses permission bits, so check first whether they bind.
+    // A read-only folder. Root bypasses permission bits, so check first whether they bind; if
+    // not, make the folder immutable (`chattr +i`, which binds root too), and where that is not
+    // supported use /proc, a folder in which nobody can create files.
     use std::os::unix::fs::PermissionsExt;
     let ro = root.path().join("read_only");
     fs::create_dir(&ro).unwrap();
     fs::set_permissions(&ro, fs::Permissions::from_mode(0o555)).unwrap();
     let probe = ro.join("probe");
-    let bypassed = fs::write(&probe, "x").is_ok();
-    if bypassed {
-        fs::remove_file(&probe).unwrap();
-        println!(
-            "skipped read-only folder check: running as root, permission bits do not stop writes"
-        );
-    } else {
-        let e = prepare_output_dir(&ro, false).unwrap_err();
-        assert!(matches!(e, OutputError::NotWritable { .. }), "{e}");
-        assert!(e.to_string().contains("read_only"), "{e}");
+    if fs::write(&probe, "x").is_err() {
+        expect_not_writable(&ro, "read_only");
+        fs::set_permissions(&ro, fs::Permissions::from_mode(0o755)).unwrap();
+        return;
     }
+    fs::remove_file(&probe).unwrap();
     fs::set_permissions(&ro, fs::Permissions::from_mode(0o755)).unwrap();
+    // Root: an immutable folder on the target folder's file system (tmpfs has no attributes).
+    let imm =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("immutable-{}", std::process::id()));
+    fs::create_dir_all(&imm).unwrap();
+    let guard = Immutable::set(&imm);
+    if guard.is_some() {
+        expect_not_writable(&imm, "immutable");
+        drop(guard);
+    } else {
+        println!("chattr +i unavailable: checking /proc as the unwritable folder");
+        expect_not_writable(Path::new("/proc"), "/proc");
+    }
+    fs::remove_dir(&imm).unwrap();
+}
+
+fn expect_not_writable(dir: &Path, name: &str) {
+    let e = prepare_output_dir(dir, false).unwrap_err();
+    assert!(matches!(e, OutputError::NotWritable { .. }), "{e}");
+    assert!(
+        e.to_string().contains(name) && e.to_string().contains("not writable"),
+        "{e}"
+    );
+}
+
+/// Sets the immutable attribute on a folder for as long as it lives (removed on drop, also when
+/// the test fails).
+struct Immutable(PathBuf);
+impl Immutable {
+    fn set(dir: &Path) -> Option<Immutable> {
+        let ok = Command::new("chattr")
+            .arg("+i")
+            .arg(dir)
+            .output()
+            .is_ok_and(|o| o.status.success());
+        ok.then(|| Immutable(dir.to_owned()))
+    }
+}
+impl Drop for Immutable {
+    fn drop(&mut self) {
+        let _ = Command::new("chattr").arg("-i").arg(&self.0).status();
+    }
 }
 
 // ---------------------------------------------------------------- pyvista and VTK
