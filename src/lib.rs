@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod model;
 pub mod neighbours;
 pub mod operators;
+pub mod output;
 pub mod particles;
 pub mod petsc;
 pub mod petsc_solver;
