@@ -719,6 +719,28 @@ impl Case {
         })
     }
 
+    /// The case as resolved, every default filled in, as a case file that [`Case::from_toml`]
+    /// reads back to the same case (a run keeps it as `case.toml` to resume from).
+    pub fn to_toml(&self) -> String {
+        let mut v = serde_json::to_value(self).expect("a case serialises");
+        let obj = v.as_object_mut().expect("a struct");
+        let name = obj.remove("name").unwrap_or_default();
+        let dimension = obj.remove("dimension").unwrap_or_default();
+        obj.insert(
+            "case".into(),
+            serde_json::json!({ "name": name, "dimension": dimension }),
+        );
+        if obj.get("probes").is_some_and(|p| p.as_array().is_some_and(Vec::is_empty)) {
+            obj.remove("probes");
+        }
+        let t: toml::Value = serde_json::from_value(v).expect("JSON of a case is TOML");
+        format!(
+            "# The case as resolved by mps {}, every default filled in.\n{}",
+            env!("CARGO_PKG_VERSION"),
+            toml::to_string(&t).expect("a case is TOML")
+        )
+    }
+
     /// Switches the weight function (the command line's `--weight`).
     pub fn set_weight(&mut self, weight: Weight) {
         self.numerics.weight = weight;

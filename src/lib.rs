@@ -25,6 +25,7 @@ pub mod petsc_solver;
 pub mod poisson;
 pub mod pressure;
 pub mod run;
+pub mod snapshot;
 pub mod sparse;
 pub mod step;
 pub mod timer;

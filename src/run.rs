@@ -1,30 +1,34 @@
-//! The run loop: steps a simulation to its end time and records its time histories.
+//! The run loop: steps a simulation to its end time and records what it leaves behind.
 //!
-//! Every run writes, in its output folder, `steps.csv` (one row per step), `probes.csv` (the
-//! probe pressures, one row per step) and `front.csv` (the dam-break leading edge, one row per
-//! step). Rows are written whole and flushed, so a run that is killed leaves complete rows.
+//! In its output folder a run writes `steps.csv` (one row per step: Δt, KSP iterations,
+//! converged reason and residual, u_max, fluid count), `probes.csv` (the probe pressures, one row
+//! per step), `front.csv` (the dam-break leading edge, one row per step), the particle files
+//! `particles_NNNNN.vtu` listed in `particles.pvd` at every output interval, and checkpoints.
+//! Histories are appended a whole line at a time; every other file is written atomically.
 
 use crate::case::Case;
 use crate::geometry;
+use crate::output::{
+    self, vtu_name, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE,
+};
 use crate::particles::{Kind, VecD};
 use crate::pressure::PressureSolver;
+use crate::snapshot;
 use crate::step::{Simulation, StepError, StepReport};
-use crate::timer::Timers;
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use crate::timer::{Phase, Timers};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// A file could not be written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    /// An output file could not be written or read.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A checkpoint could not be written or read.
+    #[error(transparent)]
+    Checkpoint(#[from] output::CheckpointError),
     /// A step failed; the simulation holds the last good state.
     #[error(transparent)]
     Step(#[from] StepError),
@@ -83,7 +87,7 @@ pub fn front<const D: usize>(sim: &Simulation<D>) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// What a finished run reports.
+/// What a finished (or stopped) run reports.
 #[derive(Debug, Clone, Default)]
 pub struct RunSummary {
     /// Steps taken in this run.
@@ -98,68 +102,128 @@ pub struct RunSummary {
     pub mean_iterations: f64,
     /// Largest KSP iteration count of a step.
     pub max_iterations: usize,
+    /// Whether the run stopped on a request (Ctrl-C, SIGTERM) before its end time.
+    pub interrupted: bool,
 }
 
-struct Csv {
-    path: PathBuf,
-    w: BufWriter<File>,
+const STEPS_HEADER: [&str; 10] = [
+    "step",
+    "time",
+    "dt",
+    "ksp_iterations",
+    "ksp_reason",
+    "ksp_residual",
+    "u_max",
+    "n_fluid",
+    "unknowns",
+    "collisions",
+];
+const FRONT_HEADER: [&str; 4] = ["time", "x_front", "T", "Z"];
+
+/// What the run writes, and when.
+#[derive(Debug, Clone)]
+pub struct OutputPlan {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// Simulated time between particle files, s.
+    pub output_interval: f64,
+    /// Simulated time between checkpoints, s (one is always written at the end).
+    pub checkpoint_interval: f64,
+    /// Wall seconds between checkpoints.
+    pub checkpoint_wall_interval: f64,
+    /// Whether wall and dummy particles go into the particle files.
+    pub boundary: bool,
 }
 
-impl Csv {
-    fn create(path: PathBuf, header: &str) -> Result<Csv, RunError> {
-        let f = File::create(&path).map_err(|source| RunError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        let mut c = Csv {
-            path,
-            w: BufWriter::new(f),
-        };
-        c.row(header)?;
-        Ok(c)
-    }
-
-    /// Writes one whole line and flushes it, so a killed run leaves only complete rows.
-    fn row(&mut self, line: &str) -> Result<(), RunError> {
-        writeln!(self.w, "{line}")
-            .and_then(|_| self.w.flush())
-            .map_err(|source| RunError::Io {
-                path: self.path.clone(),
-                source,
-            })
-    }
-}
-
-/// The CSV histories of a run.
-pub struct Histories {
-    steps: Csv,
-    probes: Csv,
-    front: Csv,
+/// Everything a run writes, with its counters: created fresh, or reopened to resume.
+pub struct Recorder {
+    plan: OutputPlan,
+    steps: CsvHistory,
+    probes: CsvHistory,
+    front: CsvHistory,
+    pvd: Pvd,
     probe_index: Vec<usize>,
     a: f64,
     t_scale: f64,
+    /// Particle files written (the next file's index).
+    pub output_counter: u64,
+    /// Simulated time of the next particle file.
+    pub next_output_time: f64,
+    next_checkpoint_time: f64,
+    last_checkpoint_wall: Instant,
 }
 
-impl Histories {
-    /// Creates `steps.csv`, `probes.csv` and `front.csv` in `dir`, with their header rows.
-    pub fn create(dir: &Path, case: &Case, probes: &Probes) -> Result<Histories, RunError> {
+impl Recorder {
+    fn probe_header(probes: &Probes) -> Vec<&str> {
+        std::iter::once("time")
+            .chain(probes.names.iter().map(String::as_str))
+            .collect()
+    }
+
+    fn scales(case: &Case) -> (f64, f64) {
         let g: f64 = case.physics.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
         let a = case.geometry.fluid[0];
-        let mut probe_header = String::from("time");
-        for n in &probes.names {
-            probe_header.push(',');
-            probe_header.push_str(n);
-        }
-        Ok(Histories {
-            steps: Csv::create(
-                dir.join("steps.csv"),
-                "step,time,dt,ksp_iterations,ksp_reason,ksp_residual,u_max,n_fluid,unknowns,collisions",
-            )?,
-            probes: Csv::create(dir.join("probes.csv"), &probe_header)?,
-            front: Csv::create(dir.join("front.csv"), "time,x_front,T,Z")?,
+        (a, (2.0 * g / a).sqrt())
+    }
+
+    /// Creates the histories in a prepared, empty output folder and writes the first frame.
+    pub fn create<const D: usize>(
+        plan: OutputPlan,
+        case: &Case,
+        sim: &Simulation<D>,
+        probes: &Probes,
+    ) -> Result<Recorder, RunError> {
+        let d = &plan.dir;
+        let (a, t_scale) = Self::scales(case);
+        let mut r = Recorder {
+            steps: CsvHistory::create(&d.join("steps.csv"), &STEPS_HEADER)?,
+            probes: CsvHistory::create(&d.join("probes.csv"), &Self::probe_header(probes))?,
+            front: CsvHistory::create(&d.join("front.csv"), &FRONT_HEADER)?,
+            pvd: Pvd::new(&d.join(PVD_FILE)),
             probe_index: probes.index.clone(),
             a,
-            t_scale: (2.0 * g / a).sqrt(),
+            t_scale,
+            output_counter: 0,
+            next_output_time: sim.time,
+            next_checkpoint_time: sim.time + plan.checkpoint_interval,
+            last_checkpoint_wall: Instant::now(),
+            plan,
+        };
+        r.frame_if_due(sim)?;
+        Ok(r)
+    }
+
+    /// Reopens the output of a run to continue it from a checkpoint at `time`: rows and
+    /// particle files after that time (written after the checkpoint, before the run stopped)
+    /// are dropped, so the resumed run continues the histories without a seam.
+    pub fn resume(
+        plan: OutputPlan,
+        case: &Case,
+        probes: &Probes,
+        checkpoint: &output::Checkpoint,
+    ) -> Result<Recorder, RunError> {
+        let d = &plan.dir;
+        let (a, t_scale) = Self::scales(case);
+        let reopen = |name: &str, header: &[&str]| -> Result<CsvHistory, RunError> {
+            let mut h = CsvHistory::open_append(&d.join(name), header)?;
+            h.truncate_after(checkpoint.time)?;
+            Ok(h)
+        };
+        let mut pvd = Pvd::read(&d.join(PVD_FILE))?;
+        pvd.truncate(checkpoint.output_counter as usize)?;
+        Ok(Recorder {
+            steps: reopen("steps.csv", &STEPS_HEADER)?,
+            probes: reopen("probes.csv", &Self::probe_header(probes))?,
+            front: reopen("front.csv", &FRONT_HEADER)?,
+            pvd,
+            probe_index: probes.index.clone(),
+            a,
+            t_scale,
+            output_counter: checkpoint.output_counter,
+            next_output_time: checkpoint.next_output_time,
+            next_checkpoint_time: checkpoint.time + plan.checkpoint_interval,
+            last_checkpoint_wall: Instant::now(),
+            plan,
         })
     }
 
@@ -169,57 +233,136 @@ impl Histories {
         sim: &Simulation<D>,
         r: &StepReport,
     ) -> Result<(), RunError> {
-        self.steps.row(&format!(
-            "{},{:.9},{:.6e},{},{},{:.6e},{:.6e},{},{},{}",
-            sim.step,
-            sim.time,
-            r.dt,
-            r.solve.iterations,
-            r.solve.reason,
-            r.solve.residual,
-            r.u_max,
-            r.n_fluid,
-            r.unknowns,
-            r.collisions
-        ))?;
-        let mut line = format!("{:.9}", sim.time);
-        for &i in &self.probe_index {
-            line.push_str(&format!(",{:.6e}", sim.particles.pressure[i]));
-        }
-        self.probes.row(&line)?;
+        self.steps.row(&[
+            CsvValue::from(sim.step as i64),
+            sim.time.into(),
+            r.dt.into(),
+            r.solve.iterations.into(),
+            r.solve.reason.as_str().into(),
+            r.solve.residual.into(),
+            r.u_max.into(),
+            r.n_fluid.into(),
+            r.unknowns.into(),
+            r.collisions.into(),
+        ])?;
+        let mut row = vec![sim.time];
+        row.extend(self.probe_index.iter().map(|&i| sim.particles.pressure[i]));
+        self.probes.row_f64(&row)?;
         let x = front(sim);
-        self.front.row(&format!(
-            "{:.9},{:.6e},{:.6e},{:.6e}",
-            sim.time,
-            x,
-            sim.time * self.t_scale,
-            x / self.a
-        ))
+        self.front
+            .row_f64(&[sim.time, x, sim.time * self.t_scale, x / self.a])?;
+        self.frame_if_due(sim)
+    }
+
+    /// Writes a particle file when the simulation has reached the next output time.
+    fn frame_if_due<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
+        // A hair of tolerance, so that an output time hit to round-off is not put off a step.
+        if sim.time + 1e-12 < self.next_output_time {
+            return Ok(());
+        }
+        self.write_frame(sim)?;
+        while self.next_output_time <= sim.time + 1e-12 {
+            self.next_output_time += self.plan.output_interval;
+        }
+        Ok(())
+    }
+
+    /// Writes the current particles as the next particle file and lists it in the `.pvd`.
+    pub fn write_frame<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
+        if self
+            .pvd
+            .entries()
+            .last()
+            .is_some_and(|e| (e.time - sim.time).abs() < 1e-9)
+        {
+            return Ok(());
+        }
+        let name = vtu_name(self.output_counter);
+        output::write_vtu(
+            &self.plan.dir.join(&name),
+            &snapshot::frame(sim, self.plan.boundary),
+        )?;
+        self.pvd.push(sim.time, &name)?;
+        self.output_counter += 1;
+        Ok(())
+    }
+
+    /// Whether a checkpoint is due, by simulated or by wall time.
+    fn checkpoint_due(&self, time: f64) -> bool {
+        time + 1e-12 >= self.next_checkpoint_time
+            || self.last_checkpoint_wall.elapsed().as_secs_f64()
+                >= self.plan.checkpoint_wall_interval
+    }
+
+    /// Writes a checkpoint of the current state (keeping the newest two).
+    pub fn write_checkpoint<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        case: &Case,
+    ) -> Result<PathBuf, RunError> {
+        let c = snapshot::checkpoint(sim, case, self.output_counter, self.next_output_time);
+        let path = output::write_checkpoint(&self.plan.dir, &c, 2)?;
+        while self.next_checkpoint_time <= sim.time + 1e-12 {
+            self.next_checkpoint_time += self.plan.checkpoint_interval;
+        }
+        self.last_checkpoint_wall = Instant::now();
+        Ok(path)
+    }
+
+    /// The output folder.
+    pub fn dir(&self) -> &Path {
+        &self.plan.dir
     }
 }
 
-/// Steps `sim` to `end_time`, recording each step in `histories` and calling `on_step` after
-/// it. On a failed step the simulation keeps the last good state and the error says which step
-/// and time failed.
+/// Steps `sim` to `end_time`, recording each step and calling `on_step` after it.
+///
+/// When `stop` is raised (by a signal handler), the step under way finishes, the current
+/// particles and a checkpoint are written, and the run returns with `interrupted` set. A failed
+/// step leaves the simulation at the last good state; that state is written (particles and a
+/// checkpoint) before the error is returned, so nothing computed is lost.
 pub fn run_to<const D: usize>(
+    case: &Case,
     sim: &mut Simulation<D>,
     solver: &mut dyn PressureSolver,
     end_time: f64,
-    histories: &mut Histories,
+    rec: &mut Recorder,
+    stop: &AtomicBool,
     mut on_step: impl FnMut(&Simulation<D>, &StepReport),
 ) -> Result<RunSummary, RunError> {
-    let start = std::time::Instant::now();
+    let start = Instant::now();
     let timers_before = sim.timers.clone();
     let mut summary = RunSummary::default();
     let mut iterations = 0usize;
-    while let Some(dt) = sim.dt_towards(end_time) {
-        let report = sim.step(solver, dt)?;
-        histories.record(sim, &report)?;
+    let result = loop {
+        if stop.load(Ordering::SeqCst) {
+            summary.interrupted = true;
+            break Ok(());
+        }
+        let Some(dt) = sim.dt_towards(end_time) else {
+            break Ok(());
+        };
+        let report = match sim.step(solver, dt) {
+            Ok(r) => r,
+            Err(e) => break Err(RunError::from(e)),
+        };
+        let t = Instant::now();
+        rec.record(sim, &report)?;
+        if rec.checkpoint_due(sim.time) {
+            rec.write_checkpoint(sim, case)?;
+        }
+        sim.timers.add(Phase::Output, t.elapsed().as_secs_f64());
         summary.steps += 1;
         iterations += report.solve.iterations;
         summary.max_iterations = summary.max_iterations.max(report.solve.iterations);
         on_step(sim, &report);
-    }
+    };
+    // The end, an interruption or a failure: the state reached is written in every case.
+    let t = Instant::now();
+    rec.write_frame(sim)?;
+    rec.write_checkpoint(sim, case)?;
+    sim.timers.add(Phase::Output, t.elapsed().as_secs_f64());
+    result?;
     summary.time = sim.time;
     summary.wall_seconds = start.elapsed().as_secs_f64();
     summary.mean_iterations = iterations as f64 / summary.steps.max(1) as f64;

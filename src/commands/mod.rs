@@ -1,7 +1,10 @@
 //! Subcommands of `mps`. Each gets the initialised [`Petsc`] guard and returns the exit code.
 
+mod case_args;
+mod check;
 mod info;
 mod poisson;
+mod run;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -31,6 +34,13 @@ enum Command {
     /// PETSc path. Prints the max-norm error, iterations, converged reason and times.
     #[command(after_help = PETSC_HELP)]
     Poisson(poisson::PoissonArgs),
+    /// Run a case: `mps run CASE [--out DIR] [--end-time T] [PETSc options]`, or continue one
+    /// with `mps run --resume DIR [--end-time T]`.
+    #[command(after_help = PETSC_HELP)]
+    Run(run::RunArgs),
+    /// Validate a case and print what it derives (particle counts, n0 and λ per radius, the
+    /// first Δt) without running it.
+    Check(case_args::CaseArgs),
 }
 
 /// Initialises PETSc with `petsc_args`, runs the subcommand, warns about unused options.
@@ -39,6 +49,8 @@ pub fn run(cli: Cli, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
     let result = match &cli.command {
         Command::Info => info::run(&petsc),
         Command::Poisson(args) => poisson::run(&petsc, args),
+        Command::Run(args) => run::run(&petsc, args, petsc_args),
+        Command::Check(args) => check::run(args),
     };
     match result {
         Ok(code) => {

@@ -1,0 +1,260 @@
+//! `mps run CASE` and `mps run --resume DIR`: runs a case, writing its results in a folder.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mps::case::Case;
+use mps::output::{self, RunRecord, RunStatus, RUN_JSON};
+use mps::petsc::Petsc;
+use mps::petsc_solver::{set_default_options, PetscPressureSolver};
+use mps::run::{run_to, OutputPlan, Probes, Recorder, RunError};
+use mps::step::Simulation;
+
+use super::case_args::{CaseArgs, WeightArg, BAD_CASE};
+
+/// The case kept in the output folder, to resume from.
+const CASE_COPY: &str = "case.toml";
+
+/// Arguments of `mps run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The case file (TOML; see cases/README.md). Not with --resume.
+    #[arg(required_unless_present = "resume", conflicts_with = "resume")]
+    case: Option<PathBuf>,
+    /// Continue the run in DIR from its last intact checkpoint.
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// Output folder (default: out/<case name>).
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    out: Option<PathBuf>,
+    /// Write into a folder that holds another run's output, replacing it.
+    #[arg(long)]
+    overwrite: bool,
+    /// Override the weight function.
+    #[arg(long, value_enum, conflicts_with = "resume")]
+    weight: Option<WeightArg>,
+    /// Turn the paper's influence-radius reduction off (pressure operators at 4.0 l0).
+    #[arg(long, conflicts_with = "resume")]
+    no_reduction: bool,
+    /// Override the end time, s (with --resume: run on to this later time).
+    #[arg(long, value_name = "T")]
+    end_time: Option<f64>,
+    /// Put wall and dummy particles in the particle files too.
+    #[arg(long)]
+    boundary: bool,
+    /// Simulated time between checkpoints, s.
+    #[arg(long, value_name = "S", default_value_t = 0.1)]
+    checkpoint_interval: f64,
+    /// Wall-clock seconds between checkpoints.
+    #[arg(long, value_name = "S", default_value_t = 300.0)]
+    checkpoint_wall_interval: f64,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+    /// One log line per step.
+    #[arg(short, long)]
+    verbose: bool,
+}
+
+pub fn run(petsc: &Petsc, args: &RunArgs, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
+    let (case, dir, resume) = match resolve(args) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(BAD_CASE));
+        }
+    };
+    match case.dimension {
+        2 => run_case::<2>(petsc, args, petsc_args, &case, &dir, resume),
+        _ => run_case::<3>(petsc, args, petsc_args, &case, &dir, resume),
+    }
+}
+
+/// The case, the folder, and whether this resumes.
+fn resolve(args: &RunArgs) -> Result<(Case, PathBuf, bool), mps::case::CaseError> {
+    if let Some(dir) = &args.resume {
+        let mut case = Case::from_file(&dir.join(CASE_COPY))?;
+        if let Some(t) = args.end_time {
+            case.set_end_time(t)?;
+        }
+        return Ok((case, dir.clone(), true));
+    }
+    let case_args = CaseArgs {
+        case: args.case.clone().expect("clap requires it"),
+        weight: args.weight,
+        no_reduction: args.no_reduction,
+        end_time: args.end_time,
+    };
+    let case = case_args.load()?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&case.name));
+    Ok((case, dir, false))
+}
+
+fn run_case<const D: usize>(
+    petsc: &Petsc,
+    args: &RunArgs,
+    petsc_args: &[String],
+    case: &Case,
+    dir: &Path,
+    resume: bool,
+) -> anyhow::Result<ExitCode> {
+    let root = petsc.rank() == 0;
+    let plan = OutputPlan {
+        dir: dir.to_path_buf(),
+        output_interval: case.run.output_interval,
+        checkpoint_interval: args.checkpoint_interval,
+        checkpoint_wall_interval: args.checkpoint_wall_interval,
+        boundary: args.boundary,
+    };
+    set_default_options(petsc)?;
+    let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
+
+    // Everything that can be refused is checked before anything is written.
+    let (mut sim, mut rec, mut record) = if resume {
+        let (path, c) = output::latest_valid(dir)?.ok_or_else(|| {
+            anyhow::anyhow!("{}: no checkpoint to resume from", dir.display())
+        })?;
+        let sim = mps::snapshot::restore::<D>(&c, case, &path)?;
+        if sim.time >= case.run.end_time {
+            anyhow::bail!(
+                "{}: the run already reached t = {:.6} s; give a later --end-time to go on",
+                dir.display(),
+                sim.time
+            );
+        }
+        let probes = Probes::resolve(case, &sim)?;
+        let rec = Recorder::resume(plan, case, &probes, &c)?;
+        let mut record = RunRecord::read(&dir.join(RUN_JSON))?;
+        record.resumed_from.push(record.start_time.clone());
+        record.status = RunStatus::Running;
+        (sim, rec, record)
+    } else {
+        let sim = Simulation::<D>::new(case);
+        let probes = Probes::resolve(case, &sim)?;
+        output::prepare_output_dir(dir, args.overwrite)?;
+        output::write_atomic_bytes(&dir.join(CASE_COPY), case.to_toml().as_bytes())?;
+        let case_json = serde_json::to_value(case)?;
+        let record = RunRecord::start(case_json, petsc_args.to_vec(), &petsc.version());
+        let rec = Recorder::create(plan, case, &sim, &probes)?;
+        (sim, rec, record)
+    };
+    record.case = serde_json::to_value(case)?;
+    record.petsc_options = petsc_args.to_vec();
+    record.write(&dir.join(RUN_JSON))?;
+
+    // Ctrl-C and SIGTERM finish the step, write, and stop.
+    let signal = Arc::new(AtomicUsize::new(0));
+    for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_usize(s, Arc::clone(&signal), s as usize)?;
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    let bar = progress(args.quiet || !root, case.run.end_time, sim.time);
+    let verbose = args.verbose && root;
+    let end = case.run.end_time;
+    let stop_flag = Arc::clone(&stop);
+    let signal_seen = Arc::clone(&signal);
+    let result = run_to(
+        case,
+        &mut sim,
+        &mut solver,
+        end,
+        &mut rec,
+        &stop,
+        |s, r| {
+            if signal_seen.load(Ordering::SeqCst) != 0 {
+                stop_flag.store(true, Ordering::SeqCst);
+            }
+            bar.set_position((s.time * 1e6) as u64);
+            bar.set_message(format!("t = {:.4} s, KSP {} it", s.time, r.solve.iterations));
+            if verbose {
+                bar.suspend(|| {
+                    eprintln!(
+                        "step {} t={:.6} dt={:.3e} ksp={} {} res={:.2e} u_max={:.3} unknowns={}",
+                        s.step,
+                        s.time,
+                        r.dt,
+                        r.solve.iterations,
+                        r.solve.reason,
+                        r.solve.residual,
+                        r.u_max,
+                        r.unknowns
+                    )
+                });
+            }
+        },
+    );
+    bar.finish_and_clear();
+
+    record.simulated_time = sim.time;
+    record.steps = sim.step;
+    record.wall_seconds += sim.timers.total();
+    record.phase_seconds = sim
+        .timers
+        .entries()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    let (status, code) = match &result {
+        Ok(s) if s.interrupted => {
+            let sig = signal.load(Ordering::SeqCst) as u8;
+            (RunStatus::Interrupted, ExitCode::from(128 + sig))
+        }
+        Ok(_) => (RunStatus::Finished, ExitCode::SUCCESS),
+        Err(_) => (RunStatus::Failed, ExitCode::FAILURE),
+    };
+    record.finish(status);
+    record.write(&dir.join(RUN_JSON))?;
+
+    match result {
+        Ok(s) => {
+            if root && !args.quiet {
+                let mut out = format!(
+                    "{}: {} steps to t = {:.4} s in {:.1} s ({:.3e} particle-steps/s); KSP iterations mean {:.1}, max {}\n",
+                    dir.display(),
+                    s.steps,
+                    s.time,
+                    s.wall_seconds,
+                    (sim.particles.len() as f64 * s.steps as f64) / s.wall_seconds.max(1e-9),
+                    s.mean_iterations,
+                    s.max_iterations
+                );
+                for (name, secs) in s.timers.entries() {
+                    out += &format!("  {name:<18} {secs:9.3} s\n");
+                }
+                if s.interrupted {
+                    out += "interrupted: a checkpoint was written; continue with --resume\n";
+                }
+                super::print(&out)?;
+            }
+            Ok(code)
+        }
+        Err(e @ RunError::Step(_)) => Err(anyhow::Error::new(e).context(format!(
+            "the run stopped; the last good state is in {} (particles and a checkpoint)",
+            dir.display()
+        ))),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// A progress bar over simulated time, drawn only on a terminal.
+fn progress(hidden: bool, end: f64, now: f64) -> ProgressBar {
+    let bar = ProgressBar::new((end * 1e6) as u64);
+    if hidden || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {percent:>3}% {msg} [{elapsed_precise} < {eta_precise}, {per_sec}]",
+        )
+        .expect("a valid template"),
+    );
+    bar.set_position((now * 1e6) as u64);
+    bar
+}
