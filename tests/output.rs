@@ -818,3 +818,108 @@ fn python_check_fails_on_wrong_pressures() {
     assert!(!out.status.success());
     assert!(stderr.contains("pressures differ"), "{stderr}");
 }
+
+// ---------------------------------------------------------------- killed runs
+
+/// The writer that `sigkill_leaves_only_complete_files` kills: it writes a run's files in a loop
+/// (at most 30 s) into `MPS_OUTPUT_CHILD_DIR`. Does nothing when run as an ordinary test.
+#[test]
+fn child_writer_for_sigkill() {
+    let Some(dir) = std::env::var_os("MPS_OUTPUT_CHILD_DIR") else {
+        return;
+    };
+    let dir = PathBuf::from(dir);
+    prepare_output_dir(&dir, true).unwrap();
+    let mut record = RunRecord::start(serde_json::json!({"case": "kill"}), vec![], "3.18.5");
+    record.write(&dir.join(RUN_JSON)).unwrap();
+    let mut pvd = Pvd::new(&dir.join(PVD_FILE));
+    let mut steps = CsvHistory::create(&dir.join(STEPS_CSV), &["step", "time"]).unwrap();
+    let start = std::time::Instant::now();
+    let mut step = 0u64;
+    while start.elapsed().as_secs() < 30 {
+        step += 1;
+        let t = step as f64 * 1e-3;
+        steps
+            .row(&[step.try_into().map(CsvValue::Int).unwrap(), t.into()])
+            .unwrap();
+        if step % 5 == 0 {
+            let k = step / 5 - 1;
+            let name = vtu_name(k);
+            write_vtu(&dir.join(&name), &frame(20_000, t, step)).unwrap();
+            pvd.push(t, &name).unwrap();
+            let mut c = checkpoint(step);
+            c.time = t;
+            write_checkpoint(&dir, &c, 2).unwrap();
+            record.steps = step;
+            record.write(&dir.join(RUN_JSON)).unwrap();
+        }
+    }
+}
+
+#[test]
+fn sigkill_leaves_only_complete_files() {
+    let root = tmp();
+    let exe = std::env::current_exe().unwrap();
+    for (k, delay_ms) in [150u64, 400, 900].into_iter().enumerate() {
+        let dir = root.path().join(format!("run{k}"));
+        let mut child = Command::new(&exe)
+            .args(["--exact", "child_writer_for_sigkill", "--test-threads=1"])
+            .env("MPS_OUTPUT_CHILD_DIR", &dir)
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // Kill only once the writer is under way (the test harness takes a moment to start).
+        let started = std::time::Instant::now();
+        while !dir.join(PVD_FILE).exists() && started.elapsed().as_secs() < 20 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let s = verify_output_dir(&dir)
+            .unwrap_or_else(|e| panic!("after a kill at {delay_ms} ms: {e}"));
+        assert!(s.run_record, "{s:?}");
+        // Every listed frame parsed; a frame may exist that the pvd does not list yet.
+        assert!(
+            s.vtu_files >= s.pvd_entries && s.vtu_files <= s.pvd_entries + 1,
+            "{s:?}"
+        );
+        if let Some((_, c)) = latest_valid(&dir).unwrap() {
+            assert_eq!(Some(&c.step), s.checkpoint_steps.first());
+            assert!(s.step_rows as u64 >= c.step, "{s:?}");
+        }
+        println!("killed after {delay_ms} ms: {s:?}");
+    }
+}
+
+#[test]
+fn verify_output_dir_finds_damaged_files() {
+    let root = tmp();
+    let dir = root.path().join("run");
+    write_run(&dir, &[10, 10], &[0.0, 0.1]);
+    let mut h = CsvHistory::create(&dir.join(STEPS_CSV), &["step", "time"]).unwrap();
+    h.row_f64(&[1.0, 0.1]).unwrap();
+    write_checkpoint(&dir, &checkpoint(1), 2).unwrap();
+    fs::write(dir.join(".particles_00002.vtu.tmp-1-0"), "half a file").unwrap();
+    let s = verify_output_dir(&dir).unwrap();
+    assert_eq!((s.pvd_entries, s.vtu_files, s.step_rows), (2, 2, 1));
+    assert_eq!(s.checkpoint_steps, vec![1]);
+
+    // A cut particle file under its real name (which atomic writes never leave) is found.
+    let f = dir.join(vtu_name(1));
+    let bytes = fs::read(&f).unwrap();
+    fs::write(&f, &bytes[..bytes.len() / 2]).unwrap();
+    let e = verify_output_dir(&dir).unwrap_err();
+    assert!(e.to_string().contains("particles_00001.vtu"), "{e}");
+    fs::write(&f, &bytes).unwrap();
+
+    // A half-written history line.
+    fs::OpenOptions::new()
+        .append(true)
+        .open(dir.join(STEPS_CSV))
+        .unwrap()
+        .write_all(b"2,")
+        .unwrap();
+    let e = verify_output_dir(&dir).unwrap_err();
+    assert!(e.to_string().contains("steps.csv` line 3"), "{e}");
+}

@@ -123,6 +123,11 @@ pub enum OutputError {
         path.display()
     )]
     DirInUse { path: PathBuf, marker: String },
+
+    /// A checkpoint in the folder is not intact (see
+    /// [`verify_output_dir`](crate::output::verify_output_dir)).
+    #[error(transparent)]
+    Checkpoint(Box<crate::output::CheckpointError>),
 }
 
 impl OutputError {

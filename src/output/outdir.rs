@@ -138,3 +138,86 @@ fn check_writable(dir: &Path) -> Result<(), OutputError> {
         }
     }
 }
+
+/// What [`verify_output_dir`] found.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OutputSummary {
+    /// Entries of `particles.pvd` (0 if it does not exist).
+    pub pvd_entries: usize,
+    /// Particle files that were read back.
+    pub vtu_files: usize,
+    /// Data rows of `steps.csv` (0 if it does not exist).
+    pub step_rows: usize,
+    /// Steps of the checkpoints present, newest first.
+    pub checkpoint_steps: Vec<u64>,
+    /// Whether `run.json` exists (and parsed).
+    pub run_record: bool,
+}
+
+/// Reads back every file a run leaves in `dir` (`run.json`, `particles.pvd`, every particle
+/// file, `steps.csv`, every checkpoint) and fails on the first one that does not parse, or on a
+/// `.pvd` entry whose file is missing. Temporaries of interrupted writes are ignored: they are
+/// never visible under a real name. Meant for checking the folder a killed run left behind.
+pub fn verify_output_dir(dir: &Path) -> Result<OutputSummary, OutputError> {
+    let mut summary = OutputSummary::default();
+    let run_json = dir.join(RUN_JSON);
+    if run_json.exists() {
+        super::RunRecord::read(&run_json)?;
+        summary.run_record = true;
+    }
+    let pvd_path = dir.join(PVD_FILE);
+    if pvd_path.exists() {
+        let pvd = super::Pvd::read(&pvd_path)?;
+        summary.pvd_entries = pvd.entries().len();
+        for e in pvd.entries() {
+            let f = dir.join(&e.file);
+            if !f.is_file() {
+                return Err(OutputError::Pvd {
+                    path: pvd_path.clone(),
+                    message: format!("it lists `{}`, which does not exist", e.file),
+                });
+            }
+        }
+    }
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .map_err(|e| OutputError::io("list", dir, e))?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .collect();
+    names.sort();
+    for name in names.iter().filter(|n| is_vtu_name(n)) {
+        super::read_vtu(&dir.join(name))?;
+        summary.vtu_files += 1;
+    }
+    let steps = dir.join(STEPS_CSV);
+    if steps.exists() {
+        let text = fs::read_to_string(&steps).map_err(|e| OutputError::io("read", &steps, e))?;
+        let mut lines = text.split_inclusive('\n');
+        let columns = lines.next().map_or(0, |h| h.split(',').count());
+        for (i, line) in lines.enumerate() {
+            let fields = line.trim_end_matches('\n').split(',').count();
+            if !line.ends_with('\n') || fields != columns {
+                return Err(OutputError::Csv {
+                    path: steps.clone(),
+                    line: i + 2,
+                    message: format!(
+                        "incomplete row ({fields} of {columns} fields{})",
+                        if line.ends_with('\n') {
+                            ""
+                        } else {
+                            ", no line end"
+                        }
+                    ),
+                });
+            }
+            summary.step_rows += 1;
+        }
+    }
+    fn boxed(e: super::CheckpointError) -> OutputError {
+        OutputError::Checkpoint(Box::new(e))
+    }
+    for (step, path) in super::checkpoint_files(dir).map_err(boxed)? {
+        super::Checkpoint::read(&path).map_err(boxed)?;
+        summary.checkpoint_steps.push(step);
+    }
+    Ok(summary)
+}

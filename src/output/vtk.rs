@@ -1,29 +1,40 @@
 //! Particle files for ParaView and pyvista: one XML UnstructuredGrid (`.vtu`) per output time,
-//! binary and zlib-compressed, written with vtkio, and the `.pvd` collection ([`Pvd`]) that lists
-//! them with their simulated times.
+//! binary and zlib-compressed, and the `.pvd` collection ([`Pvd`]) that lists them with their
+//! simulated times.
 //!
-//! Layout of a `.vtu` written by [`write_vtu`]:
+//! Layout of a `.vtu` written by [`write_vtu`] (`header_type="UInt64"`, little-endian):
+//! - field data `TimeValue` (Float64, ASCII in shortest round-trip form): the frame's time, the
+//!   name VTK readers look for when a `.vtu` is opened on its own;
 //! - points: the particle positions, `Float64`, 3 components (z = 0 in 2D);
 //! - cells: one `VTK_VERTEX` cell per particle, so ParaView draws the points with any
-//!   representation (without cells it shows nothing in "Surface");
+//!   representation;
 //! - point arrays `pressure` (Float64, the active scalars), `velocity` (Float64, 3 components,
 //!   the active vectors), `number_density` (Float64), `particle_type` (Int32, see
-//!   [`crate::output::FLUID`]), `free_surface` (Int32) and `id` (Int64);
-//! - field data `TimeValue` (the frame's time, the name VTK readers look for when a `.vtu` is
-//!   opened on its own). vtkio has no field-data support, so this one element is written and read
-//!   here, as ASCII in shortest round-trip form.
+//!   [`crate::output::FLUID`]), `free_surface` (Int32) and `id` (Int64).
+//!
+//! Binary arrays use VTK's compressed inline encoding: the raw little-endian bytes are cut into
+//! blocks of [`BLOCK_SIZE`] bytes, each block is zlib-compressed, and the array's text is
+//! base64(header) followed by base64(compressed blocks), where the header is the UInt64 list
+//! `[number of blocks, block size, size of the last block, compressed size of each block]`.
+//! (VTK also allows 0 for a full last block; vtkio's reader does not, so the size is given.)
+//!
+//! The files are written here, not by vtkio: vtkio 0.6.3 writes compressed arrays without that
+//! block header (VTK rejects them), and 0.7.0-rc2, though correct, compresses one value at a
+//! time, about 100 times slower than compressing whole blocks. vtkio 0.7 is the reader
+//! ([`read_vtu`]), which also checks the writer against an independent implementation.
 //!
 //! Every file is written atomically (see [`crate::output::write_atomic`]).
 
 use std::fmt::Write as _;
 use std::fs;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use vtkio::model::{
-    Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, IOBuffer, Piece,
-    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
-};
-use vtkio::xml::Compressor;
+use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::Engine as _;
+use flate2::write::ZlibEncoder;
+use flate2::Compression;
+use vtkio::model::{Attribute, DataSet, IOBuffer, Piece, UnstructuredGridPiece, Vtk};
 
 use super::atomic::{format_f64, write_atomic_bytes};
 use super::{Frame, OutputError};
@@ -32,6 +43,12 @@ use super::{Frame, OutputError};
 /// barely compress at any level, while ids, types and cell arrays compress well even at level 1;
 /// so the fastest level costs little size and keeps output cheap for large runs.
 pub const VTU_COMPRESSION_LEVEL: u32 = 1;
+
+/// Uncompressed bytes per compression block (the block size ParaView writes).
+pub const BLOCK_SIZE: usize = 32_768;
+
+/// `VTK_VERTEX`, the cell type of a single point.
+const VTK_VERTEX: u8 = 1;
 
 /// Name of the field-data array holding the frame time.
 const TIME_ARRAY: &str = "TimeValue";
@@ -43,73 +60,136 @@ pub fn write_vtu(path: &Path, frame: &Frame) -> Result<(), OutputError> {
     write_atomic_bytes(path, &bytes)
 }
 
+/// Little-endian bytes of a slice of numbers.
+fn le_bytes<T: Copy, const N: usize>(v: &[T], to: fn(T) -> [u8; N]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(v.len() * N);
+    for &x in v {
+        out.extend_from_slice(&to(x));
+    }
+    out
+}
+
+/// Appends VTK's compressed inline encoding of `raw` to `out` (see the module documentation).
+fn push_compressed(out: &mut String, raw: &[u8]) -> std::io::Result<()> {
+    // At least one block, and the last block's size given even when it is full: VTK reads
+    // either way, but vtkio's reader (our own read-back) computes the array size as
+    // `block_size * (blocks - 1) + last_size`, so it needs both.
+    let blocks: Vec<&[u8]> = if raw.is_empty() {
+        vec![raw]
+    } else {
+        raw.chunks(BLOCK_SIZE).collect()
+    };
+    let last = blocks.last().map_or(0, |b| b.len());
+    let mut header: Vec<u64> = vec![blocks.len() as u64, BLOCK_SIZE as u64, last as u64];
+    let mut compressed = Vec::with_capacity(raw.len() / 2 + 64);
+    for block in &blocks {
+        let before = compressed.len();
+        let mut z = ZlibEncoder::new(compressed, Compression::new(VTU_COMPRESSION_LEVEL));
+        z.write_all(block)?;
+        compressed = z.finish()?;
+        header.push((compressed.len() - before) as u64);
+    }
+    BASE64.encode_string(le_bytes(&header, u64::to_le_bytes), out);
+    BASE64.encode_string(&compressed, out);
+    Ok(())
+}
+
+/// Appends one binary `<DataArray>` element.
+fn push_array(
+    out: &mut String,
+    vtk_type: &str,
+    name: &str,
+    components: usize,
+    raw: &[u8],
+) -> std::io::Result<()> {
+    let _ = write!(out, r#"        <DataArray type="{vtk_type}" Name="{name}""#);
+    if components != 1 {
+        let _ = write!(out, r#" NumberOfComponents="{components}""#);
+    }
+    out.push_str(r#" format="binary">"#);
+    push_compressed(out, raw)?;
+    out.push_str("</DataArray>\n");
+    Ok(())
+}
+
 /// Encodes `frame` as the bytes of a `.vtu` file; `path` only names the file in errors.
 pub fn encode_vtu(path: &Path, frame: &Frame) -> Result<Vec<u8>, OutputError> {
     frame.check_lengths(path)?;
-    let n = frame.len() as u64;
+    let n = frame.len();
     let flat = |v: &[[f64; 3]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
-    let vtk = Vtk {
-        version: Version::new_xml(1, 0),
-        byte_order: ByteOrder::LittleEndian,
-        title: String::new(),
-        file_path: None,
-        data: DataSet::inline(UnstructuredGridPiece {
-            points: flat(&frame.positions).into(),
-            cells: Cells {
-                cell_verts: VertexNumbers::XML {
-                    connectivity: (0..n).collect(),
-                    offsets: (1..=n).collect(),
-                },
-                types: vec![CellType::Vertex; frame.len()],
-            },
-            data: Attributes {
-                point: vec![
-                    Attribute::scalars("pressure", 1).with_data(frame.pressure.clone()),
-                    Attribute::vectors("velocity").with_data(flat(&frame.velocity)),
-                    Attribute::generic("number_density", 1).with_data(frame.number_density.clone()),
-                    Attribute::generic("particle_type", 1).with_data(frame.particle_type.clone()),
-                    Attribute::generic("free_surface", 1).with_data(frame.free_surface.clone()),
-                    Attribute::generic("id", 1).with_data(frame.id.clone()),
-                ],
-                cell: vec![],
-            },
-        }),
-    };
-    let vtk_err = |e: &dyn std::fmt::Display| OutputError::Vtk {
-        path: path.to_owned(),
-        message: e.to_string(),
-    };
-    let file = vtk
-        .try_into_xml_format(Compressor::ZLib, VTU_COMPRESSION_LEVEL)
-        .map_err(|e| vtk_err(&e))?;
-    let mut xml = Vec::new();
-    file.write(&mut xml).map_err(|e| vtk_err(&e))?;
-    let mut xml = String::from_utf8(xml).map_err(|e| vtk_err(&e))?;
+    let f64s = |v: &[f64]| le_bytes(v, f64::to_le_bytes);
+    let i32s = |v: &[i32]| le_bytes(v, i32::to_le_bytes);
+    let i64s = |v: &[i64]| le_bytes(v, i64::to_le_bytes);
 
-    // vtkio leaves out `NumberOfPoints`/`NumberOfCells` when they are 0, and VTK's reader
-    // rejects a piece without them; spell them out for an empty frame.
-    if frame.is_empty() {
-        xml = xml.replacen(
-            "<Piece>",
-            r#"<Piece NumberOfPoints="0" NumberOfCells="0">"#,
-            1,
-        );
-    }
-    let mut field = String::new();
-    let _ = write!(
-        field,
-        r#"<UnstructuredGrid><FieldData><DataArray type="Float64" Name="{TIME_ARRAY}" NumberOfTuples="1" format="ascii">{}</DataArray></FieldData>"#,
+    // Base64 is 4/3 of the compressed bytes; reserve for the incompressible worst case.
+    let mut x = String::with_capacity(n * 120 + 2048);
+    x.push_str(concat!(
+        "<?xml version=\"1.0\"?>\n",
+        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" ",
+        "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n",
+        "  <UnstructuredGrid>\n",
+        "    <FieldData>\n"
+    ));
+    let _ = writeln!(
+        x,
+        r#"      <DataArray type="Float64" Name="{TIME_ARRAY}" NumberOfTuples="1" format="ascii">{}</DataArray>"#,
         format_f64(frame.time)
     );
-    if !xml.contains("<UnstructuredGrid>") {
-        return Err(vtk_err(&"vtkio wrote no <UnstructuredGrid> element"));
-    }
-    xml = xml.replacen("<UnstructuredGrid>", &field, 1);
-    let mut bytes = br#"<?xml version="1.0"?>"#.to_vec();
-    bytes.push(b'\n');
-    bytes.extend_from_slice(xml.as_bytes());
-    bytes.push(b'\n');
-    Ok(bytes)
+    x.push_str("    </FieldData>\n");
+    let _ = writeln!(x, r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#);
+    x.push_str("      <PointData Scalars=\"pressure\" Vectors=\"velocity\">\n");
+    let io = |e: std::io::Error| OutputError::io("compress", path, e);
+    push_array(&mut x, "Float64", "pressure", 1, &f64s(&frame.pressure)).map_err(io)?;
+    push_array(
+        &mut x,
+        "Float64",
+        "velocity",
+        3,
+        &f64s(&flat(&frame.velocity)),
+    )
+    .map_err(io)?;
+    push_array(
+        &mut x,
+        "Float64",
+        "number_density",
+        1,
+        &f64s(&frame.number_density),
+    )
+    .map_err(io)?;
+    push_array(
+        &mut x,
+        "Int32",
+        "particle_type",
+        1,
+        &i32s(&frame.particle_type),
+    )
+    .map_err(io)?;
+    push_array(
+        &mut x,
+        "Int32",
+        "free_surface",
+        1,
+        &i32s(&frame.free_surface),
+    )
+    .map_err(io)?;
+    push_array(&mut x, "Int64", "id", 1, &i64s(&frame.id)).map_err(io)?;
+    x.push_str("      </PointData>\n      <Points>\n");
+    push_array(
+        &mut x,
+        "Float64",
+        "Points",
+        3,
+        &f64s(&flat(&frame.positions)),
+    )
+    .map_err(io)?;
+    x.push_str("      </Points>\n      <Cells>\n");
+    let connectivity: Vec<i64> = (0..n as i64).collect();
+    let offsets: Vec<i64> = (1..=n as i64).collect();
+    push_array(&mut x, "Int64", "connectivity", 1, &i64s(&connectivity)).map_err(io)?;
+    push_array(&mut x, "Int64", "offsets", 1, &i64s(&offsets)).map_err(io)?;
+    push_array(&mut x, "UInt8", "types", 1, &vec![VTK_VERTEX; n]).map_err(io)?;
+    x.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
+    Ok(x.into_bytes())
 }
 
 /// Reads a `.vtu` file written by [`write_vtu`] back into a [`Frame`], bit for bit.
