@@ -822,8 +822,9 @@ fn python_check_fails_on_wrong_pressures() {
 // ---------------------------------------------------------------- killed runs
 
 /// The writer that `sigkill_leaves_only_complete_files` kills: it writes a run's files in a loop
-/// (at most 30 s) into `MPS_OUTPUT_CHILD_DIR`. Does nothing when run as an ordinary test.
+/// (at most 30 s) into `MPS_OUTPUT_CHILD_DIR`. Not a test of its own.
 #[test]
+#[ignore = "helper process of sigkill_leaves_only_complete_files"]
 fn child_writer_for_sigkill() {
     let Some(dir) = std::env::var_os("MPS_OUTPUT_CHILD_DIR") else {
         return;
@@ -863,7 +864,12 @@ fn sigkill_leaves_only_complete_files() {
     for (k, delay_ms) in [150u64, 400, 900].into_iter().enumerate() {
         let dir = root.path().join(format!("run{k}"));
         let mut child = Command::new(&exe)
-            .args(["--exact", "child_writer_for_sigkill", "--test-threads=1"])
+            .args([
+                "--exact",
+                "child_writer_for_sigkill",
+                "--ignored",
+                "--test-threads=1",
+            ])
             .env("MPS_OUTPUT_CHILD_DIR", &dir)
             .stdout(std::process::Stdio::null())
             .spawn()
