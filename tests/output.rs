@@ -465,6 +465,23 @@ fn latest_valid_skips_damaged_checkpoints() {
     );
 }
 
+#[test]
+fn write_checkpoint_drops_checkpoints_of_a_replaced_stretch() {
+    let dir = tmp();
+    for step in [10, 20, 30] {
+        write_checkpoint(dir.path(), &checkpoint(step), 3).unwrap();
+    }
+    // Resumed from step 10 (say 20 and 30 were damaged): the first new checkpoint replaces them.
+    write_checkpoint(dir.path(), &checkpoint(15), 2).unwrap();
+    let steps: Vec<u64> = checkpoint_files(dir.path())
+        .unwrap()
+        .iter()
+        .map(|f| f.0)
+        .collect();
+    assert_eq!(steps, vec![15, 10]);
+    assert_eq!(latest_valid(dir.path()).unwrap().unwrap().1.step, 15);
+}
+
 // ---------------------------------------------------------------- atomic writes, CSV
 
 #[test]
@@ -701,6 +718,8 @@ fn output_dir_that_cannot_be_created_or_written_is_reported() {
     let guard = Immutable::set(&imm);
     if guard.is_some() {
         expect_not_writable(&imm, "immutable");
+        let e = check_writable(&imm).unwrap_err();
+        assert!(e.to_string().contains("immutable"), "{e}");
         drop(guard);
     } else {
         println!("chattr +i unavailable: checking /proc as the unwritable folder");

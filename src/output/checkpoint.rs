@@ -483,9 +483,11 @@ pub fn checkpoint_files(dir: &Path) -> Result<Vec<(u64, PathBuf)>, CheckpointErr
     Ok(found)
 }
 
-/// Writes `checkpoint` into `dir` as [`checkpoint_name`]`(step)` and then removes all but the
-/// newest `keep` checkpoint files (at least 1 is kept: the new one). Keep 2, so that a file
-/// damaged after it was written still leaves an older intact one. Returns the new file's path.
+/// Writes `checkpoint` into `dir` as [`checkpoint_name`]`(step)` and then prunes: checkpoints of
+/// later steps are removed (they belong to a stretch of run that a resume from an earlier
+/// checkpoint has replaced, typically damaged ones [`latest_valid`] skipped), and of the rest all
+/// but the newest `keep` (at least 1: the new one). Keep 2, so that a file damaged after it was
+/// written still leaves an older intact one. Returns the new file's path.
 pub fn write_checkpoint(
     dir: &Path,
     checkpoint: &Checkpoint,
@@ -493,7 +495,11 @@ pub fn write_checkpoint(
 ) -> Result<PathBuf, CheckpointError> {
     let path = dir.join(checkpoint_name(checkpoint.step));
     checkpoint.write(&path)?;
-    for (_, old) in checkpoint_files(dir)?.into_iter().skip(keep.max(1)) {
+    let (later, rest): (Vec<_>, Vec<_>) = checkpoint_files(dir)?
+        .into_iter()
+        .partition(|(step, _)| *step > checkpoint.step);
+    let stale = rest.into_iter().skip(keep.max(1));
+    for (_, old) in later.into_iter().chain(stale) {
         fs::remove_file(&old).map_err(|e| OutputError::io("remove old checkpoint", &old, e))?;
     }
     Ok(path)

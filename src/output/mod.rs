@@ -31,8 +31,8 @@ pub use checkpoint::{
 pub use error::OutputError;
 pub use frame::{Frame, DUMMY, FLUID, WALL};
 pub use outdir::{
-    is_run_output_name, is_vtu_name, prepare_output_dir, verify_output_dir, vtu_name,
-    OutputSummary, PVD_FILE, RUN_JSON, RUN_MARKERS, STEPS_CSV,
+    check_writable, is_run_output_name, is_vtu_name, prepare_output_dir, verify_output_dir,
+    vtu_name, OutputSummary, PVD_FILE, RUN_JSON, RUN_MARKERS, STEPS_CSV,
 };
 pub use run_record::{rfc3339_utc, RunRecord, RunStatus};
 pub use vtk::{decode_vtu, encode_vtu, read_vtu, write_vtu, Pvd, PvdEntry, VTU_COMPRESSION_LEVEL};

@@ -114,8 +114,10 @@ pub fn prepare_output_dir(dir: &Path, overwrite: bool) -> Result<(), OutputError
     check_writable(dir)
 }
 
-/// Creates, writes, syncs and removes a probe file in `dir`.
-fn check_writable(dir: &Path) -> Result<(), OutputError> {
+/// Checks that files can be created in `dir` (which must exist) by creating, writing, syncing
+/// and removing a probe file; [`prepare_output_dir`] does this for a new run, call it directly
+/// before resuming a run in `dir`.
+pub fn check_writable(dir: &Path) -> Result<(), OutputError> {
     let probe = dir.join(format!(".mps-write-probe-{}", std::process::id()));
     let not_writable = |source| OutputError::NotWritable {
         path: dir.to_owned(),
