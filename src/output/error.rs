@@ -30,7 +30,7 @@ pub enum OutputError {
         actual: usize,
     },
 
-    /// vtkio failed to encode or decode a `.vtu` file (corrupt, truncated or not VTK XML).
+    /// A `.vtu` file could not be decoded (corrupt, truncated or not VTK XML).
     #[error("`{}` is not a readable VTK XML file: {message}", path.display())]
     Vtk { path: PathBuf, message: String },
 
