@@ -30,7 +30,7 @@ pub enum OutputError {
         actual: usize,
     },
 
-    /// vtkio failed to encode or decode a `.vtu` file (corrupt, truncated or not VTK XML).
+    /// A `.vtu` file could not be decoded (corrupt, truncated or not VTK XML).
     #[error("`{}` is not a readable VTK XML file: {message}", path.display())]
     Vtk { path: PathBuf, message: String },
 
@@ -123,6 +123,11 @@ pub enum OutputError {
         path.display()
     )]
     DirInUse { path: PathBuf, marker: String },
+
+    /// A checkpoint in the folder is not intact (see
+    /// [`verify_output_dir`](crate::output::verify_output_dir)).
+    #[error(transparent)]
+    Checkpoint(Box<crate::output::CheckpointError>),
 }
 
 impl OutputError {
