@@ -13,6 +13,8 @@ use std::time::Instant;
 pub struct PetscPressureSolver<'p> {
     petsc: &'p Petsc,
     ksp: Ksp<'p>,
+    /// Rows of the last matrix: a KSP keeps its sizes until it is reset.
+    rows: Option<usize>,
 }
 
 impl From<PetscError> for PressureError {
@@ -43,6 +45,7 @@ impl<'p> PetscPressureSolver<'p> {
         Ok(PetscPressureSolver {
             petsc,
             ksp: Ksp::new(petsc)?,
+            rows: None,
         })
     }
 
@@ -71,6 +74,10 @@ impl PressureSolver for PetscPressureSolver<'_> {
         let mut m = Matrix::from_csr(self.petsc, a)?;
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
+        if self.rows.is_some_and(|r| r != a.global_rows) {
+            self.ksp.reset()?;
+        }
+        self.rows = Some(a.global_rows);
         self.ksp.set_operators(&m)?;
         let bv = Vector::from_slice(self.petsc, b, a.global_rows)?;
         let mut xv = Vector::from_slice(self.petsc, x, a.global_rows)?;

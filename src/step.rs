@@ -22,24 +22,24 @@ use crate::timestep;
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
     /// The neighbour search failed.
-    #[error("step {step}, t = {time:.6} s: neighbour search: {source}")]
+    #[error("step {step}, t = {time:.6} s: neighbour search: {cause}")]
     Neighbours {
         /// Step number.
         step: u64,
         /// Time at the step's start, s.
         time: f64,
-        /// The cause.
-        source: NeighbourError,
+        /// The cause (in the message, so not a `source`).
+        cause: NeighbourError,
     },
     /// The linear solver reported an error.
-    #[error("step {step}, t = {time:.6} s: {source}")]
+    #[error("step {step}, t = {time:.6} s: {cause}")]
     Solver {
         /// Step number.
         step: u64,
         /// Time, s.
         time: f64,
-        /// The cause.
-        source: PressureError,
+        /// The cause (in the message, so not a `source`).
+        cause: PressureError,
     },
     /// The Krylov solver did not converge.
     #[error("step {step}, t = {time:.6} s: the pressure solve diverged: {reason} after {iterations} iterations (residual {residual:.3e})")]
@@ -225,7 +225,7 @@ impl<const D: usize> Simulation<D> {
                 let short = long.within(&p.position, m.pressure_search_radius);
                 Ok((long, short))
             })
-            .map_err(|source| StepError::Neighbours { step, time, source })?;
+            .map_err(|cause| StepError::Neighbours { step, time, cause })?;
 
         // n^k, at the step's start: only the Kondo–Koshizuka source reads it.
         let n_start = (m.ppe.source == Source::KondoKoshizuka).then(|| {
@@ -273,7 +273,7 @@ impl<const D: usize> Simulation<D> {
             .collect();
         let solve = solver
             .solve(&ppe.matrix, &ppe.rhs, &mut x)
-            .map_err(|source| StepError::Solver { step, time, source })?;
+            .map_err(|cause| StepError::Solver { step, time, cause })?;
         t.add(Phase::SolverSetup, solve.setup_seconds);
         t.add(Phase::Solve, solve.solve_seconds);
         if !solve.converged {
