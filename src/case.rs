@@ -456,6 +456,8 @@ fn quoted(choices: &[&str]) -> String {
         .join(", ")
 }
 
+const TOP_LEVEL: [&str; 6] = ["case", "geometry", "physics", "numerics", "run", "probes"];
+
 const WEIGHTS: [&str; 3] = ["standard", "log", "kondo-koshizuka"];
 
 impl Case {
@@ -474,6 +476,10 @@ impl Case {
             file: file.to_path_buf(),
             message: e.to_string().trim().replace('\n', " "),
         })?;
+        // Unknown tables first: a misspelt `[runn]` should be called that, not a missing `[run]`.
+        let mut first = Reader::new(file, "", &table);
+        first.known = TOP_LEVEL.to_vec();
+        first.finish()?;
         let mut top = Reader::new(file, "", &table);
         let stem = file
             .file_stem()

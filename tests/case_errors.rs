@@ -1,0 +1,139 @@
+//! Bad case files: every error names the file, the key, the value and what is allowed, exits
+//! with status 2, and writes nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const MPS: &str = env!("CARGO_BIN_EXE_mps");
+
+const GOOD: &str = r#"
+[case]
+dimension = 2
+[geometry]
+tank = [0.4, 0.3]
+fluid = [0.1, 0.2]
+[numerics]
+l0 = 0.01
+courant = 0.1
+[numerics.radius]
+laplacian = 2.0
+[run]
+end_time = 0.01
+"#;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mps-case-errors-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `mps run` on `text` (written to `bad.toml`) and returns stderr, checking exit status 2
+/// and that no output folder appeared.
+fn refused(name: &str, text: &str) -> String {
+    let dir = temp_dir(name);
+    let case = dir.join("bad.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(MPS)
+        .arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+    assert!(!out.exists(), "{name}: an output folder was written");
+    assert!(stderr.contains("bad.toml"), "{name}: no file named: {stderr}");
+    stderr
+}
+
+fn with(replace: &str, by: &str) -> String {
+    assert!(GOOD.contains(replace), "{replace}");
+    GOOD.replacen(replace, by, 1)
+}
+
+#[test]
+fn the_good_case_is_accepted() {
+    let dir = temp_dir("good");
+    let case = dir.join("good.toml");
+    std::fs::write(&case, GOOD).unwrap();
+    let o = Command::new(MPS).arg("check").arg(&case).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("200 fluid"), "{s}");
+}
+
+#[test]
+fn an_unknown_key_names_the_nearest_valid_one() {
+    let e = refused("unknown", &with("courant = 0.1", "courrant = 0.1"));
+    assert!(e.contains("numerics.courrant"), "{e}");
+    assert!(e.contains("did you mean `numerics.courant`"), "{e}");
+    let e = refused("unknown-table", &with("[run]", "[runn]"));
+    assert!(e.contains("runn"), "{e}");
+}
+
+#[test]
+fn a_missing_key_is_named() {
+    let e = refused("missing", &with("l0 = 0.01\n", ""));
+    assert!(e.contains("missing key `numerics.l0`"), "{e}");
+    let e = refused("missing-end", &with("end_time = 0.01\n", ""));
+    assert!(e.contains("run.end_time"), "{e}");
+}
+
+#[test]
+fn a_wrong_type_is_named_with_its_value() {
+    let e = refused("type", &with("l0 = 0.01", "l0 = \"small\""));
+    assert!(e.contains("numerics.l0") && e.contains("\"small\"") && e.contains("a number"), "{e}");
+    let e = refused("type-dim", &with("dimension = 2", "dimension = 2.5"));
+    assert!(e.contains("case.dimension") && e.contains("2.5"), "{e}");
+}
+
+#[test]
+fn values_out_of_range_are_refused_with_what_is_allowed() {
+    let cases = [
+        ("l0", "l0 = 0.01", "l0 = -0.01", "numerics.l0", "> 0"),
+        ("l0-zero", "l0 = 0.01", "l0 = 0", "numerics.l0", "> 0"),
+        ("radius", "laplacian = 2.0", "laplacian = 0.5", "numerics.radius.laplacian", "at least 1.0"),
+        ("beta", "courant = 0.1", "courant = 0.1\nbeta = 1.2", "numerics.beta", "between 0 and 1"),
+        ("beta-zero", "courant = 0.1", "courant = 0.1\nbeta = 0", "numerics.beta", "between 0 and 1"),
+        ("courant", "courant = 0.1", "courant = 0", "numerics.courant", "> 0"),
+        ("outside", "fluid = [0.1, 0.2]", "fluid = [0.5, 0.2]", "geometry.fluid", "inside the tank"),
+        (
+            "overlap",
+            "fluid = [0.1, 0.2]",
+            "fluid = [0.1, 0.2]\nfluid_origin = [0.35, 0.0]",
+            "geometry.fluid",
+            "overlap the walls",
+        ),
+    ];
+    for (name, from, to, key, allowed) in cases {
+        let e = refused(name, &with(from, to));
+        assert!(e.contains(key), "{name}: key not named: {e}");
+        assert!(e.contains(allowed), "{name}: allowed values not said: {e}");
+        let value = to.rsplit('=').next().unwrap().trim();
+        assert!(e.contains(value), "{name}: value {value} not shown: {e}");
+    }
+}
+
+#[test]
+fn a_missing_file_and_bad_toml_are_reported() {
+    let o = Command::new(MPS)
+        .args(["check", "/nonexistent/case.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/case.toml"));
+    let e = refused("syntax", "[case\ndimension = 2");
+    assert!(e.contains("not valid TOML"), "{e}");
+}
+
+#[test]
+fn the_resolved_case_reads_back_to_itself() {
+    let path = Path::new("cases/dam_break_paper.toml");
+    let case = mps::case::Case::from_file(path).unwrap();
+    let again = mps::case::Case::from_toml(&case.to_toml(), path).unwrap();
+    assert_eq!(case, again);
+}
