@@ -35,11 +35,16 @@ pub fn run(petsc: &Petsc, args: &PoissonArgs) -> anyhow::Result<ExitCode> {
     let rows = petsc.owned_rows(problem.unknowns());
     let global = problem.unknowns();
 
+    // Assembly in Rust (CSR rows and b), then the hand-over to PETSc, timed apart: the MPS
+    // step rebuilds its matrix every step, so the hand-over must stay cheap.
     let t = Instant::now();
     let csr = problem.matrix_rows(rows.clone())?;
-    let a = Matrix::from_csr(petsc, &csr).context("assembling the Poisson matrix")?;
-    let b = Vector::from_slice(petsc, &problem.rhs(rows.clone())?, global)?;
+    let rhs = problem.rhs(rows.clone())?;
     let time_assembly = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let a = Matrix::from_csr(petsc, &csr).context("assembling the Poisson matrix")?;
+    let b = Vector::from_slice(petsc, &rhs, global)?;
+    let time_to_petsc = t.elapsed().as_secs_f64();
 
     let mut x = Vector::zeros(petsc, rows.len(), global)?;
     let mut ksp = Ksp::new(petsc).context("configuring the KSP from the PETSc options")?;
@@ -76,8 +81,8 @@ pub fn run(petsc: &Petsc, args: &PoissonArgs) -> anyhow::Result<ExitCode> {
             error_max, info.iterations, info.reason, info.residual_norm, true_residual
         ))?;
         super::print(&format!(
-            "time_assembly={time_assembly:.4}s time_setup={time_setup:.4}s \
-             time_solve={time_solve:.4}s\n"
+            "time_assembly={time_assembly:.4}s time_to_petsc={time_to_petsc:.4}s \
+             time_setup={time_setup:.4}s time_solve={time_solve:.4}s\n"
         ))?;
     }
     if !info.reason.converged() {
