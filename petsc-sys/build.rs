@@ -98,21 +98,20 @@ fn find_petsc() -> Result<Petsc, String> {
     if let Some(dir) = env::var_os("PETSC_DIR").filter(|d| !d.is_empty()) {
         return petsc_from_dir(Path::new(&dir));
     }
-    let lib = pkg_config::Config::new()
-        .atleast_version(&format!("{MIN_MAJOR}.{MIN_MINOR}"))
-        .probe("PETSc")
-        .or_else(|_| {
-            pkg_config::Config::new()
-                .atleast_version(&format!("{MIN_MAJOR}.{MIN_MINOR}"))
-                .probe("petsc")
-        })
+    let probe = |name: &str| {
+        pkg_config::Config::new()
+            .atleast_version(&format!("{MIN_MAJOR}.{MIN_MINOR}"))
+            .probe(name)
+    };
+    // Debian's file is PETSc.pc; some installs name it petsc.pc.
+    let lib = probe("PETSc")
+        .or_else(|e| probe("petsc").map_err(|_| e))
         .map_err(|e| {
             format!(
-                "PETSc >= {MIN_MAJOR}.{MIN_MINOR} not found by pkg-config ({e}).\n\
-                 Install the Debian packages petsc-dev and pkg-config \
-                 (apt-get install petsc-dev pkg-config), or set PETSC_DIR (and PETSC_ARCH) \
-                 to a PETSc build"
-            )
+            "PETSc >= {MIN_MAJOR}.{MIN_MINOR} not found. Install the Debian packages petsc-dev \
+             and pkg-config (apt-get install petsc-dev pkg-config), or set PETSC_DIR (and \
+             PETSC_ARCH) to a PETSc build.\npkg-config said: {e}"
+        )
         })?;
     Ok(Petsc {
         include_dirs: lib.include_paths.clone(),
@@ -360,7 +359,8 @@ fn generate_bindings(include_dirs: &[PathBuf], out_dir: &Path) -> Result<(), Str
         .allowlist_function(
             "MPI_(Get_library_version|Initialized|Finalized|Finalize|Comm_rank|Comm_size)",
         )
-        .allowlist_var("PETSC_COMM_WORLD")
+        .allowlist_var("PETSC_COMM_WORLD|PETSC_STDOUT")
+        .allowlist_function("fflush")
         .allowlist_var("KSPConvergedReasons|PCTypes|KSPNormTypes|NormTypes|MatFactorTypes")
         .allowlist_var("(KSP|PC|MAT|VEC|MATSOLVER)[A-Z0-9_]+")
         .allowlist_var(

@@ -215,6 +215,20 @@ fn ksp_monitor_and_view() {
     assert_eq!(f["n"], "10", "-ksp_monitor must not take --n as its value");
     assert!(run.stdout.contains("KSP Residual norm"), "{}", run.stdout);
     assert!(run.stdout.contains("KSP Object"), "{}", run.stdout);
+    // -ksp_view shows the matrix: the CSR hand-over preallocated exactly.
+    assert!(
+        run.stdout
+            .contains("total number of mallocs used during MatSetValues calls=0"),
+        "{}",
+        run.stdout
+    );
+    // PETSc's output is flushed before the program's own lines.
+    let view = run.stdout.find("KSP Object").unwrap();
+    assert!(
+        view < run.stdout.find("error_max=").unwrap(),
+        "{}",
+        run.stdout
+    );
     assert!(!run.stderr.contains("warning"), "{}", run.stderr);
 }
 

@@ -158,6 +158,6 @@ pub fn run(petsc: &Petsc) -> anyhow::Result<ExitCode> {
         let kind = format!("{kind:?}").to_lowercase();
         outln!(o, "  {solver:<12} {kind:<9} {}", yes_no(*ok));
     }
-    super::print(&o)?;
+    super::print(petsc, &o)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -69,8 +69,10 @@ fn warn_unused_options(petsc: &Petsc) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes `text` to stdout, reporting failure (e.g. a closed pipe) as an error, not a panic.
-fn print(text: &str) -> anyhow::Result<()> {
+/// Writes `text` to stdout after what PETSc wrote there, reporting failure (e.g. a closed
+/// pipe) as an error, not a panic.
+fn print(petsc: &Petsc, text: &str) -> anyhow::Result<()> {
+    petsc.flush_stdout();
     let mut out = std::io::stdout().lock();
     out.write_all(text.as_bytes())
         .and_then(|()| out.flush())

@@ -42,7 +42,8 @@ pub fn run(petsc: &Petsc, args: &PoissonArgs) -> anyhow::Result<ExitCode> {
     let rhs = problem.rhs(rows.clone())?;
     let time_assembly = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let a = Matrix::from_csr(petsc, &csr).context("assembling the Poisson matrix")?;
+    let mut a = Matrix::from_csr(petsc, &csr).context("assembling the Poisson matrix")?;
+    a.set_symmetric(true)?;
     let b = Vector::from_slice(petsc, &rhs, global)?;
     let time_to_petsc = t.elapsed().as_secs_f64();
 
@@ -66,24 +67,33 @@ pub fn run(petsc: &Petsc, args: &PoissonArgs) -> anyhow::Result<ExitCode> {
     let true_residual = r.norm_2()? / b.norm_2()?;
 
     if petsc.rank() == 0 {
-        super::print(&format!(
-            "poisson: n={} unknowns={} ranks={} matrix_type={} ksp_type={} pc_type={}\n",
-            problem.n(),
-            global,
-            petsc.size(),
-            a.type_name()?,
-            ksp.type_name()?,
-            ksp.pc_type_name()?
-        ))?;
-        super::print(&format!(
-            "error_max={:.3e} iterations={} reason={} residual_norm={:.3e} \
+        super::print(
+            petsc,
+            &format!(
+                "poisson: n={} unknowns={} ranks={} matrix_type={} ksp_type={} pc_type={}\n",
+                problem.n(),
+                global,
+                petsc.size(),
+                a.type_name()?,
+                ksp.type_name()?,
+                ksp.pc_type_name()?
+            ),
+        )?;
+        super::print(
+            petsc,
+            &format!(
+                "error_max={:.3e} iterations={} reason={} residual_norm={:.3e} \
              true_relative_residual={:.3e}\n",
-            error_max, info.iterations, info.reason, info.residual_norm, true_residual
-        ))?;
-        super::print(&format!(
-            "time_assembly={time_assembly:.4}s time_to_petsc={time_to_petsc:.4}s \
+                error_max, info.iterations, info.reason, info.residual_norm, true_residual
+            ),
+        )?;
+        super::print(
+            petsc,
+            &format!(
+                "time_assembly={time_assembly:.4}s time_to_petsc={time_to_petsc:.4}s \
              time_setup={time_setup:.4}s time_solve={time_solve:.4}s\n"
-        ))?;
+            ),
+        )?;
     }
     if !info.reason.converged() {
         if petsc.rank() == 0 {

@@ -178,6 +178,19 @@ impl Petsc {
             .to_string()
     }
 
+    /// Flushes PETSc's (C) stdout, where `-ksp_monitor`, `-ksp_view` etc. write, so that what
+    /// Rust prints next comes after it even when stdout is a pipe or file (C buffers it fully
+    /// then).
+    pub fn flush_stdout(&self) {
+        // SAFETY: PETSC_STDOUT is PETSc's FILE* for stdout, valid while PETSc is initialised.
+        unsafe {
+            let out = ffi::PETSC_STDOUT;
+            if !out.is_null() {
+                ffi::fflush(out);
+            }
+        }
+    }
+
     /// Whether option `name` (with or without its leading `-`) is in PETSc's database, from
     /// any source. Marks it as used.
     pub fn has_option(&self, name: &str) -> Result<bool, PetscError> {
@@ -213,6 +226,22 @@ impl Petsc {
             .borrow_mut()
             .push(name.trim_start_matches('-').to_string());
         Ok(true)
+    }
+
+    /// Sets option `name` to `value` (`None`: a flag without value), overriding whatever the
+    /// user gave. Objects created afterwards see it: e.g. a solver study sets `-ksp_type` and
+    /// `-pc_type` before each [`Ksp::new`](super::Ksp::new).
+    pub fn set_option(&self, name: &str, value: Option<&str>) -> Result<(), PetscError> {
+        let c_name = option_name(name)?;
+        let c_value = value.map(|v| cstring("option value", v)).transpose()?;
+        // SAFETY: valid C strings (or NULL for no value); PETSc copies them.
+        check(unsafe {
+            ffi::PetscOptionsSetValue(
+                std::ptr::null_mut(),
+                c_name.as_ptr(),
+                c_value.as_ref().map_or(std::ptr::null(), |v| v.as_ptr()),
+            )
+        })
     }
 
     /// Options in PETSc's database that nothing has used so far, as `-name value` (what

@@ -18,6 +18,8 @@
 //! let args = ["-ksp_type", "cg", "-pc_type", "jacobi", "-ksp_rtol", "1e-12"];
 //! let petsc = Petsc::init(&args.map(String::from))?;
 //! assert!(matches!(Petsc::init(&[]), Err(PetscError::AlreadyInitialized)));
+//! assert!(!petsc.set_default("-ksp_type", "gmres")?); // the user's choice stands
+//! assert!(petsc.set_default("-ksp_max_it", "50")?);
 //!
 //! // [2 -1 0; -1 2 -1; 0 -1 2] x = [1, 0, 1]  =>  x = [1, 1, 1]
 //! let a = CsrMatrix { first_row: 0, global_rows: 3, row_ptr: vec![0, 2, 5, 7],
@@ -50,7 +52,43 @@
 //! assert!(mps::petsc::pc_type_available(&petsc, "jacobi")?);
 //! assert!(!mps::petsc::pc_type_available(&petsc, "nonsense")?);
 //! assert!(petsc.unused_options().is_empty(), "{:?}", petsc.unused_options());
+//!
+//! // Options set by the program apply to objects created afterwards.
+//! petsc.set_option("-ksp_type", Some("gmres"))?;
+//! petsc.set_option("-ksp_typo", None)?;
+//! let ksp2 = Ksp::new(&petsc)?;
+//! assert_eq!(ksp2.type_name()?, "gmres");
+//! assert_eq!(petsc.unused_options(), ["-ksp_typo"]);
 //! # Ok(()) }
+//! ```
+//!
+//! None of the types crosses threads (PETSc is used from the thread that initialised it):
+//!
+//! ```compile_fail
+//! fn send<T: Send>() {}
+//! send::<mps::petsc::Petsc>();
+//! ```
+//! ```compile_fail
+//! fn sync<T: Sync>() {}
+//! sync::<mps::petsc::Matrix<'static>>();
+//! ```
+//! ```compile_fail
+//! fn send<T: Send>() {}
+//! send::<mps::petsc::Vector<'static>>();
+//! ```
+//! ```compile_fail
+//! fn send<T: Send>() {}
+//! send::<mps::petsc::Ksp<'static>>();
+//! ```
+//!
+//! and none outlives the guard:
+//!
+//! ```compile_fail
+//! use mps::petsc::{Petsc, Vector};
+//! let v = {
+//!     let petsc = Petsc::init(&[]).unwrap();
+//!     Vector::zeros(&petsc, 1, 1).unwrap()
+//! };
 //! ```
 //!
 //! [`CsrMatrix`]: crate::sparse::CsrMatrix
