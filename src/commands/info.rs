@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use mps::petsc::{pc_type_available, FactorKind, Matrix, Petsc};
+use mps::petsc::{config, pc_type_available, FactorKind, Matrix, Petsc, INDEX_BITS};
 use mps::sparse::CsrMatrix;
 
 /// Preconditioners worth knowing about for a symmetric pressure equation.
@@ -70,7 +70,6 @@ macro_rules! outln {
 }
 
 pub fn run(petsc: &Petsc) -> anyhow::Result<ExitCode> {
-    use petsc_sys::config;
     // Collective work first, on every rank; rank 0 prints.
     let mut pcs = Vec::new();
     for pc in PRECONDITIONERS {
@@ -118,11 +117,7 @@ pub fn run(petsc: &Petsc) -> anyhow::Result<ExitCode> {
         "real"
     };
     outln!(o, "  scalar type:    {scalar}, precision {precision}");
-    outln!(
-        o,
-        "  index size:     {} bits (PetscInt)",
-        8 * std::mem::size_of::<petsc_sys::PetscInt>()
-    );
+    outln!(o, "  index size:     {} bits (PetscInt)", INDEX_BITS);
     outln!(
         o,
         "  debugging:      {}",

@@ -105,3 +105,9 @@ pub use init::Petsc;
 pub use ksp::{pc_type_available, ConvergedReason, Ksp, SolveInfo};
 pub use mat::{FactorKind, Matrix};
 pub use vector::Vector;
+
+/// PETSc's build configuration (petscconf.h defines, configure line, where it was found).
+pub use petsc_sys::config;
+
+/// Bits of PETSc's index type `PetscInt` (32: petsc-sys refuses to build otherwise).
+pub const INDEX_BITS: usize = 8 * std::mem::size_of::<petsc_sys::PetscInt>();
