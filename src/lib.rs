@@ -5,3 +5,4 @@
 //! functions, and its pressure Poisson equation solved by PETSc.
 
 pub mod sparse;
+pub mod surface;
