@@ -197,57 +197,64 @@ fn check_memory(
 
 /// Adds the kernels of the particles of bins near block `c` to `out` (one plane when `dims == 2`:
 /// only the first BLOCK² values are used, and `c[2]` is ignored).
+///
+/// Each particle updates whole rows of 16 points along x (`w = max(a − dx²/R², 0)³` with the
+/// row constant `a = 1 − (dy² + dz²)/R²`): fixed-length, branch-free, vectorisable.
 fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]) {
-    let rc2 = rc * rc;
-    let inv = (1.0 / rc2) as f32;
+    let inv = (1.0 / (rc * rc)) as f32;
+    let rc = rc as f32;
     let base = c.map(|v| (v as i64 * BLOCK as i64) as f64);
     let dz = if dims == 3 { d } else { 0 };
-    let last = (BLOCK - 1) as f64;
+    let last = (BLOCK - 1) as f32;
+    let clip = |l: f32| -> Option<(usize, usize)> {
+        let (lo, hi) = ((l - rc).ceil().max(0.0), (l + rc).floor().min(last));
+        (lo <= hi).then_some((lo as usize, hi as usize))
+    };
+    let mut dx2 = [0f32; BLOCK];
     for bz in -dz..=dz {
         for by in -d..=d {
             for bx in -d..=d {
                 let key = [c[0] + bx, c[1] + by, if dims == 3 { c[2] + bz } else { 0 }];
-                let Some(&(s, e)) = bins.ranges.get(&key) else { continue };
+                let Some(&(s, e)) = bins.ranges.get(&key) else {
+                    continue;
+                };
                 for p in &bins.points[s..e] {
-                    let l = [p[0] - base[0], p[1] - base[1], if dims == 3 { p[2] - base[2] } else { 0.0 }];
-                    let (z0, z1) = if dims == 3 {
-                        ((l[2] - rc).ceil().max(0.0), (l[2] + rc).floor().min(last))
-                    } else {
-                        (0.0, 0.0)
+                    // local coordinates: small, so f32 is exact enough
+                    let l = [
+                        (p[0] - base[0]) as f32,
+                        (p[1] - base[1]) as f32,
+                        if dims == 3 { (p[2] - base[2]) as f32 } else { 0.0 },
+                    ];
+                    let zr = if dims == 3 { clip(l[2]) } else { Some((0, 0)) };
+                    let (Some(_), Some((y0, y1)), Some((z0, z1))) = (clip(l[0]), clip(l[1]), zr) else {
+                        continue;
                     };
-                    let mut z = z0;
-                    while z <= z1 {
-                        let dz2 = (z - l[2]) * (z - l[2]);
-                        let rem = rc2 - dz2;
-                        if rem > 0.0 {
-                            let ry = rem.sqrt();
-                            let (y0, y1) = ((l[1] - ry).ceil().max(0.0), (l[1] + ry).floor().min(last));
-                            let mut y = y0;
-                            while y <= y1 {
-                                let dyz2 = dz2 + (y - l[1]) * (y - l[1]);
-                                let rem2 = rc2 - dyz2;
-                                if rem2 > 0.0 {
-                                    let rx = rem2.sqrt();
-                                    let x0 = (l[0] - rx).ceil().max(0.0) as usize;
-                                    let x1 = (l[0] + rx).floor().min(last);
-                                    if x1 >= x0 as f64 {
-                                        let x1 = x1 as usize;
-                                        let row0 = local_index(0, y as usize, z as usize);
-                                        let row = &mut out[row0 + x0..=row0 + x1];
-                                        let lx = l[0] as f32;
-                                        let dyz2 = (dyz2 as f32) * inv;
-                                        for (k, v) in row.iter_mut().enumerate() {
-                                            let dx = (x0 + k) as f32 - lx;
-                                            let q = dyz2 + dx * dx * inv;
-                                            let t = (1.0 - q).max(0.0);
-                                            *v += t * t * t;
-                                        }
-                                    }
-                                }
-                                y += 1.0;
+                    for (x, v) in dx2.iter_mut().enumerate() {
+                        let dx = x as f32 - l[0];
+                        *v = dx * dx * inv;
+                    }
+                    for z in z0..=z1 {
+                        let dzl = z as f32 - l[2];
+                        let az = 1.0 - dzl * dzl * inv;
+                        if az <= 0.0 {
+                            continue;
+                        }
+                        for y in y0..=y1 {
+                            let dyl = y as f32 - l[1];
+                            let a = az - dyl * dyl * inv;
+                            if a <= 0.0 {
+                                continue;
+                            }
+                            let start = local_index(0, y, z);
+                            let row: &mut [f32; BLOCK] = (&mut out[start..start + BLOCK])
+                                .try_into()
+                                .expect("a row has BLOCK points");
+                            for (o, &q) in row.iter_mut().zip(&dx2) {
+                                let t = a - q;
+                                let t = if t > 0.0 { t } else { 0.0 };
+                                *o += t * t * t;
                             }
                         }
-                        z += 1.0;
                     }
                 }
             }

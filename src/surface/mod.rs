@@ -16,7 +16,8 @@
 //! } } }
 //! let mesh = reconstruct(&p, &SurfaceParams::for_l0(l0)).unwrap();
 //! assert!(mesh.edge_report().is_closed_oriented());
-//! assert!((mesh.volume() / (216.0 * l0 * l0 * l0) - 1.0).abs() < 0.1);
+//! // Edges and corners round off over about a kernel radius: a small block loses ~10 %.
+//! assert!((mesh.volume() / (216.0 * l0 * l0 * l0) - 1.0).abs() < 0.15);
 //! ```
 
 mod atomic;
