@@ -198,7 +198,7 @@ fn check_memory(
 /// Adds the kernels of the particles of bins near block `c` to `out` (one plane when `dims == 2`:
 /// only the first BLOCK² values are used, and `c[2]` is ignored).
 ///
-/// Each particle updates whole rows of 16 points along x (`w = max(a − dx²/R², 0)³` with the
+/// Each particle updates rows of points along x, in groups of 4 (`w = max(a − dx²/R², 0)³` with the
 /// row constant `a = 1 − (dy² + dz²)/R²`): fixed-length, branch-free, vectorisable.
 fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]) {
     let inv = (1.0 / (rc * rc)) as f32;
@@ -206,8 +206,22 @@ fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]
     let base = c.map(|v| (v as i64 * BLOCK as i64) as f64);
     let dz = if dims == 3 { d } else { 0 };
     let last = (BLOCK - 1) as f32;
+    // Points x with |x − l| ≤ rc inside the block (0 ..= last). A plain compare rejects most
+    // particles first; the rest need floor/ceil, done by truncation since baseline x86-64 has no
+    // rounding instruction (a libm call each otherwise).
     let clip = |l: f32| -> Option<(usize, usize)> {
-        let (lo, hi) = ((l - rc).ceil().max(0.0), (l + rc).floor().min(last));
+        if l < -rc || l > last + rc {
+            return None;
+        }
+        let (a, b) = (l - rc, l + rc); // a ≥ −rc − rc > i32::MIN, fine for truncation
+        let lo = {
+            let t = a as i32;
+            (t + ((t as f32) < a) as i32).max(0)
+        };
+        let hi = {
+            let t = b as i32;
+            (t - ((t as f32) > b) as i32).min(BLOCK as i32 - 1)
+        };
         (lo <= hi).then_some((lo as usize, hi as usize))
     };
     let mut dx2 = [0f32; BLOCK];
@@ -226,9 +240,12 @@ fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]
                         if dims == 3 { (p[2] - base[2]) as f32 } else { 0.0 },
                     ];
                     let zr = if dims == 3 { clip(l[2]) } else { Some((0, 0)) };
-                    let (Some(_), Some((y0, y1)), Some((z0, z1))) = (clip(l[0]), clip(l[1]), zr) else {
+                    let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (clip(l[0]), clip(l[1]), zr)
+                    else {
                         continue;
                     };
+                    // update only the groups of 4 points (one SSE register) the support reaches
+                    let (g0, g1) = (x0 / 4 * 4, x1 / 4 * 4 + 4);
                     for (x, v) in dx2.iter_mut().enumerate() {
                         let dx = x as f32 - l[0];
                         *v = dx * dx * inv;
@@ -246,13 +263,13 @@ fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]
                                 continue;
                             }
                             let start = local_index(0, y, z);
-                            let row: &mut [f32; BLOCK] = (&mut out[start..start + BLOCK])
-                                .try_into()
-                                .expect("a row has BLOCK points");
-                            for (o, &q) in row.iter_mut().zip(&dx2) {
-                                let t = a - q;
-                                let t = if t > 0.0 { t } else { 0.0 };
-                                *o += t * t * t;
+                            let row = &mut out[start + g0..start + g1];
+                            for (o4, q4) in row.chunks_exact_mut(4).zip(dx2[g0..g1].chunks_exact(4)) {
+                                for (o, &q) in o4.iter_mut().zip(q4) {
+                                    let t = a - q;
+                                    let t = if t > 0.0 { t } else { 0.0 };
+                                    *o += t * t * t;
+                                }
                             }
                         }
                     }
