@@ -39,7 +39,11 @@ fn sphere_is_watertight_with_right_volume_and_area() {
     assert!(v > 0.0, "outward triangles give a positive volume, got {v}");
     assert!((v / v_exact - 1.0).abs() < 0.01, "volume {v} vs {v_exact}");
     let a_exact = 4.0 * PI * r * r;
-    assert!((m.area() / a_exact - 1.0).abs() < 0.02, "area {} vs {a_exact}", m.area());
+    assert!(
+        (m.area() / a_exact - 1.0).abs() < 0.02,
+        "area {} vs {a_exact}",
+        m.area()
+    );
     // Normals: unit, and outward (radial) within a few degrees.
     for (p, n) in m.vertices.iter().zip(&m.normals) {
         let d = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
@@ -47,7 +51,11 @@ fn sphere_is_watertight_with_right_volume_and_area() {
         let dot = (d[0] * n[0] + d[1] * n[1] + d[2] * n[2]) / len;
         assert!(dot > 0.99, "normal {n:?} at {p:?}");
         assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-9);
-        assert!((len - r).abs() < 0.2 * h * h, "vertex {p:?} off the sphere by {}", len - r);
+        assert!(
+            (len - r).abs() < 0.2 * h * h,
+            "vertex {p:?} off the sphere by {}",
+            len - r
+        );
     }
 }
 
@@ -62,7 +70,11 @@ fn torus_has_euler_characteristic_zero() {
     assert_closed(&m, "torus");
     assert_eq!(m.euler_characteristic(), 0);
     let v_exact = 2.0 * PI * PI * big * small * small;
-    assert!((m.volume() / v_exact - 1.0).abs() < 0.01, "torus volume {}", m.volume());
+    assert!(
+        (m.volume() / v_exact - 1.0).abs() < 0.01,
+        "torus volume {}",
+        m.volume()
+    );
 }
 
 /// Every cube case alone in a grid of outside padding, with uneven corner values, and placed
@@ -78,7 +90,11 @@ fn all_256_cube_cases_give_closed_oriented_surfaces() {
                 let (x, y, z) = (start + o[0], start + o[1], start + o[2]);
                 // inside values in (0.5, 1], outside in [0, 0.5): uneven to move the vertices
                 let w = 0.05 * ((corner * 7 + case) % 9) as f64;
-                v[(z * n + y) * n + x] = if case & (1 << corner) != 0 { 1.0 - w } else { w };
+                v[(z * n + y) * n + x] = if case & (1 << corner) != 0 {
+                    1.0 - w
+                } else {
+                    w
+                };
             }
             let g = SparseGrid::from_dense([0.0; 3], 1.0, [n; 3], &v, 0.0);
             let m = marching_cubes(&g, 0.5).unwrap();
@@ -88,7 +104,11 @@ fn all_256_cube_cases_give_closed_oriented_surfaces() {
             }
             let r = m.edge_report();
             assert!(r.is_closed_oriented(), "case {case} at {start}: {r:?}");
-            assert!(m.volume() > 0.0, "case {case} at {start}: volume {}", m.volume());
+            assert!(
+                m.volume() > 0.0,
+                "case {case} at {start}: volume {}",
+                m.volume()
+            );
             // the inside corners are enclosed: volume between that of the corner tetrahedra and
             // that of the padded region around the cube
             assert!(m.volume() < 27.0, "case {case}");
@@ -121,13 +141,24 @@ fn particle_block_volume_matches_the_lattice() {
     assert_eq!(m.euler_characteristic(), 2);
     let v_exact = 8000.0 * l0 * l0 * l0;
     let v = m.volume();
-    assert!((v / v_exact - 1.0).abs() < 0.05, "block volume {v} vs {v_exact}");
+    assert!(
+        (v / v_exact - 1.0).abs() < 0.05,
+        "block volume {v} vs {v_exact}"
+    );
     // The surface lies about l0/2 outside the outer particle layer.
     let (lo, hi) = m.bounding_box().unwrap();
     for a in 0..3 {
         let (pmin, pmax) = (p[0][a], p[p.len() - 1][a]);
-        assert!((pmin - lo[a] - 0.5 * l0).abs() < 0.25 * l0, "axis {a}: {} vs {pmin}", lo[a]);
-        assert!((hi[a] - pmax - 0.5 * l0).abs() < 0.25 * l0, "axis {a}: {} vs {pmax}", hi[a]);
+        assert!(
+            (pmin - lo[a] - 0.5 * l0).abs() < 0.25 * l0,
+            "axis {a}: {} vs {pmin}",
+            lo[a]
+        );
+        assert!(
+            (hi[a] - pmax - 0.5 * l0).abs() < 0.25 * l0,
+            "axis {a}: {} vs {pmax}",
+            hi[a]
+        );
     }
 }
 
@@ -141,7 +172,11 @@ fn two_dimensional_slab_is_a_closed_solid() {
     assert_closed(&m, "slab");
     assert_eq!(m.euler_characteristic(), 2);
     let v_exact = 600.0 * l0 * l0 * t;
-    assert!((m.volume() / v_exact - 1.0).abs() < 0.05, "slab volume {} vs {v_exact}", m.volume());
+    assert!(
+        (m.volume() / v_exact - 1.0).abs() < 0.05,
+        "slab volume {} vs {v_exact}",
+        m.volume()
+    );
     let (lo, hi) = m.bounding_box().unwrap();
     assert!((hi[2] - 0.5 * t).abs() < 0.01 * t && (lo[2] + 0.5 * t).abs() < 0.01 * t);
 }
@@ -176,13 +211,26 @@ fn bad_input_gives_clear_errors() {
     let e = reconstruct(&p, &small).unwrap_err();
     assert!(matches!(e, SurfaceError::GridTooLarge { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("memory cap of 1 MiB") && msg.contains("memory_limit"), "{msg}");
+    assert!(
+        msg.contains("memory cap of 1 MiB") && msg.contains("memory_limit"),
+        "{msg}"
+    );
 
     let e = reconstruct(&[[0.0, f64::NAN, 0.0]], &params).unwrap_err();
-    assert!(matches!(e, SurfaceError::NonFinitePosition { index: 0, .. }), "{e}");
+    assert!(
+        matches!(e, SurfaceError::NonFinitePosition { index: 0, .. }),
+        "{e}"
+    );
 
     let e = reconstruct(&[[0.0; 3], [0.0, 0.0, 0.5]], &params.clone().with_slab(0.1)).unwrap_err();
     assert!(matches!(e, SurfaceError::NotPlanar { index: 1, .. }), "{e}");
+
+    let e = reconstruct(&[[0.0; 3], [0.01, 0.0, 0.0]], &params).unwrap_err();
+    assert!(
+        matches!(e, SurfaceError::PlanarWithoutSlab { count: 2 }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("slab_thickness"), "{e}");
 
     let bad = SurfaceParams {
         spacing: -1.0,
@@ -212,7 +260,9 @@ fn base64_decode(s: &str) -> Vec<u8> {
     let mut out = Vec::new();
     for q in bytes.chunks(4) {
         let pad = q.iter().filter(|&&c| c == b'=').count();
-        let n = q.iter().fold(0u32, |acc, &c| (acc << 6) | if c == b'=' { 0 } else { val(c) });
+        let n = q.iter().fold(0u32, |acc, &c| {
+            (acc << 6) | if c == b'=' { 0 } else { val(c) }
+        });
         out.extend_from_slice(&n.to_be_bytes()[1..4 - pad]);
     }
     out
@@ -246,10 +296,17 @@ fn vtp_and_ply_round_trip() {
     let ply = dir.join("s.ply");
     write_ply(&m, &ply).unwrap();
     let bytes = std::fs::read(&ply).unwrap();
-    let end = bytes.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    let end = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .unwrap()
+        + 11;
     let header = std::str::from_utf8(&bytes[..end]).unwrap();
     assert!(header.contains(&format!("element vertex {}", m.vertices.len())));
-    assert_eq!(bytes.len() - end, m.vertices.len() * 24 + m.triangles.len() * 13);
+    assert_eq!(
+        bytes.len() - end,
+        m.vertices.len() * 24 + m.triangles.len() * 13
+    );
     // no temporary files left behind
     let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert_eq!(left.len(), 2);
@@ -275,7 +332,11 @@ fn povray_mesh_keeps_orientation() {
                 .map(|t| t.parse().unwrap())
                 .collect()
         };
-        let (v, n, f) = (section("vertex_vectors"), section("normal_vectors"), section("face_indices"));
+        let (v, n, f) = (
+            section("vertex_vectors"),
+            section("normal_vectors"),
+            section("face_indices"),
+        );
         assert_eq!(v.len(), 3 * m.vertices.len());
         assert_eq!(f.len(), 3 * m.triangles.len());
         let pt = |i: usize| [v[3 * i], v[3 * i + 1], v[3 * i + 2]];
@@ -284,12 +345,18 @@ fn povray_mesh_keeps_orientation() {
             let (pa, pb, pc) = (pt(a), pt(b), pt(c));
             let e1 = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
             let e2 = [pc[0] - pa[0], pc[1] - pa[1], pc[2] - pa[2]];
-            let x = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+            let x = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
             let na = [n[3 * a], n[3 * a + 1], n[3 * a + 2]];
             assert!(x[0] * na[0] + x[1] * na[1] + x[2] * na[2] > 0.0);
         }
         let w = up.to_pov(m.normals[0]);
-        assert!((n[0] - w[0]).abs() < 1e-6 && (n[1] - w[1]).abs() < 1e-6 && (n[2] - w[2]).abs() < 1e-6);
+        assert!(
+            (n[0] - w[0]).abs() < 1e-6 && (n[1] - w[1]).abs() < 1e-6 && (n[2] - w[2]).abs() < 1e-6
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
@@ -332,6 +399,24 @@ fn povray_renders_a_png_of_the_requested_size() {
 }
 
 #[test]
+fn missing_povray_names_the_debian_package() {
+    let dir = temp_dir("render-missing");
+    let scene = dir.join("s.pov");
+    std::fs::write(&scene, "#version 3.7;\n").unwrap();
+    let e = mps::surface::render_povray_using(
+        std::ffi::OsStr::new("povray-not-installed-here"),
+        &scene,
+        &dir.join("s.png"),
+        8,
+        8,
+    )
+    .unwrap_err();
+    assert!(matches!(e, SurfaceError::PovrayMissing), "{e}");
+    assert!(e.to_string().contains("Debian package `povray`"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn povray_failure_is_reported() {
     if !povray_available() {
         println!("SKIPPED: povray is not installed (Debian package `povray`)");
@@ -339,7 +424,11 @@ fn povray_failure_is_reported() {
     }
     let dir = temp_dir("render-bad");
     let scene = dir.join("bad.pov");
-    std::fs::write(&scene, "#version 3.7;\nsphere { <0,0,0> 1 pigment { colr rgb 1 } }\n").unwrap();
+    std::fs::write(
+        &scene,
+        "#version 3.7;\nsphere { <0,0,0> 1 pigment { colr rgb 1 } }\n",
+    )
+    .unwrap();
     let e = render_povray(&scene, &dir.join("bad.png"), 8, 8).unwrap_err();
     assert!(matches!(e, SurfaceError::PovrayFailed { .. }), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();

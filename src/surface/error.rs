@@ -51,6 +51,14 @@ pub enum SurfaceError {
         z: f64,
     },
 
+    /// Every particle has z = 0 but no slab thickness was given: a 2D run seen as a 3D sheet
+    /// one particle thick has no surface at the usual iso-level.
+    #[error("all {count} particles have z = 0 (2D input): set `slab_thickness` to extrude the 2D field over a slab")]
+    PlanarWithoutSlab {
+        /// Number of particles.
+        count: usize,
+    },
+
     /// The grid (estimated before allocating) would exceed the memory cap.
     #[error(
         "the surface grid would need about {needed_mib} MiB ({blocks} blocks of {points_per_block} points at spacing {spacing}), more than the memory cap of {limit_mib} MiB; increase `spacing` or `memory_limit`"

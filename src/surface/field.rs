@@ -105,7 +105,10 @@ fn validate(positions: &[[f64; 3]], params: &SurfaceParams) -> Result<(), Surfac
     }
     for (index, p) in positions.iter().enumerate() {
         if !p.iter().all(|v| v.is_finite()) {
-            return Err(SurfaceError::NonFinitePosition { index, position: *p });
+            return Err(SurfaceError::NonFinitePosition {
+                index,
+                position: *p,
+            });
         }
         if p.iter().any(|v| (v / params.spacing).abs() > 1e9) {
             return Err(SurfaceError::OutOfRange {
@@ -117,6 +120,11 @@ fn validate(positions: &[[f64; 3]], params: &SurfaceParams) -> Result<(), Surfac
         if params.slab_thickness.is_some() && p[2] != 0.0 {
             return Err(SurfaceError::NotPlanar { index, z: p[2] });
         }
+    }
+    if params.slab_thickness.is_none() && positions.iter().all(|p| p[2] == 0.0) {
+        return Err(SurfaceError::PlanarWithoutSlab {
+            count: positions.len(),
+        });
     }
     Ok(())
 }
@@ -237,10 +245,15 @@ fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]
                     let l = [
                         (p[0] - base[0]) as f32,
                         (p[1] - base[1]) as f32,
-                        if dims == 3 { (p[2] - base[2]) as f32 } else { 0.0 },
+                        if dims == 3 {
+                            (p[2] - base[2]) as f32
+                        } else {
+                            0.0
+                        },
                     ];
                     let zr = if dims == 3 { clip(l[2]) } else { Some((0, 0)) };
-                    let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) = (clip(l[0]), clip(l[1]), zr)
+                    let (Some((x0, x1)), Some((y0, y1)), Some((z0, z1))) =
+                        (clip(l[0]), clip(l[1]), zr)
                     else {
                         continue;
                     };
@@ -264,7 +277,8 @@ fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]
                             }
                             let start = local_index(0, y, z);
                             let row = &mut out[start + g0..start + g1];
-                            for (o4, q4) in row.chunks_exact_mut(4).zip(dx2[g0..g1].chunks_exact(4)) {
+                            for (o4, q4) in row.chunks_exact_mut(4).zip(dx2[g0..g1].chunks_exact(4))
+                            {
                                 for (o, &q) in o4.iter_mut().zip(q4) {
                                     let t = a - q;
                                     let t = if t > 0.0 { t } else { 0.0 };
@@ -283,8 +297,8 @@ fn splat(bins: &Bins, c: [i32; 3], d: i32, rc: f64, dims: usize, out: &mut [f32]
 /// `params.spacing` (3D, or the extruded slab when `params.slab_thickness` is set).
 ///
 /// Errors: no particles, a non-finite or far-away position, a non-planar particle with a
-/// slab, invalid parameters, or a grid above `params.memory_limit` (checked before the field
-/// is allocated).
+/// slab, planar input (all z = 0) without a slab, invalid parameters, or a grid above
+/// `params.memory_limit` (checked before the field is allocated).
 pub fn colour_field(
     positions: &[[f64; 3]],
     params: &SurfaceParams,
@@ -298,7 +312,8 @@ pub fn colour_field(
             let bins = bin(positions, h, 3);
             let blocks = active_blocks(&bins, d, 3);
             check_memory(blocks.len(), positions.len(), params)?;
-            let scale = (1.0 / lattice_sum(params.particle_spacing, params.kernel_radius, 3)) as f32;
+            let scale =
+                (1.0 / lattice_sum(params.particle_spacing, params.kernel_radius, 3)) as f32;
             let data = blocks
                 .into_par_iter()
                 .map(|c| {
@@ -317,7 +332,8 @@ pub fn colour_field(
             let (k0, k1) = ((-half).floor() as i64 - 3, half.ceil() as i64 + 3);
             let zblocks: Vec<i32> = (block_of(k0)..=block_of(k1)).map(|b| b as i32).collect();
             check_memory(columns.len() * zblocks.len(), positions.len(), params)?;
-            let scale = (1.0 / lattice_sum(params.particle_spacing, params.kernel_radius, 2)) as f32;
+            let scale =
+                (1.0 / lattice_sum(params.particle_spacing, params.kernel_radius, 2)) as f32;
             let iso = params.iso_level;
             let data = columns
                 .into_par_iter()
@@ -331,7 +347,8 @@ pub fn colour_field(
                         for z in 0..BLOCK {
                             let k = (bz as i64 * BLOCK as i64 + z as i64) as f64;
                             let g = (iso + 0.25 * (half - k.abs())) as f32;
-                            let layer = &mut v[local_index(0, 0, z)..local_index(0, 0, z) + BLOCK * BLOCK];
+                            let layer =
+                                &mut v[local_index(0, 0, z)..local_index(0, 0, z) + BLOCK * BLOCK];
                             for (o, &cxy) in layer.iter_mut().zip(&plane) {
                                 *o = cxy.min(g);
                             }

@@ -128,7 +128,11 @@ impl SparseGrid {
         values: &[f64],
         background: f64,
     ) -> Self {
-        assert_eq!(values.len(), dims[0] * dims[1] * dims[2], "dense values do not match dims");
+        assert_eq!(
+            values.len(),
+            dims[0] * dims[1] * dims[2],
+            "dense values do not match dims"
+        );
         let at = |w: [f64; 3]| {
             let p = [0, 1, 2].map(|a| ((w[a] - origin[a]) / spacing).round() as usize);
             values[(p[2] * dims[1] + p[1]) * dims[0] + p[0]]

@@ -65,7 +65,7 @@ pub fn marching_cubes(grid: &SparseGrid, iso: f64) -> Result<Mesh, SurfaceError>
     let mut visit: Vec<[i32; 3]> = grid
         .block_coords()
         .iter()
-        .flat_map(|c| (0..8).map(move |o| [0, 1, 2].map(|a| c[a] - ((o >> a) & 1) as i32)))
+        .flat_map(|c| (0..8).map(move |o| [0, 1, 2].map(|a| c[a] - ((o >> a) & 1))))
         .collect();
     visit.par_sort_unstable_by_key(|c| [c[2], c[1], c[0]]);
     visit.dedup();
@@ -190,7 +190,11 @@ fn block_surface(
     // Cells and owned edges only touch local points 0 ..= BLOCK (padded 1 ..= BLOCK+1).
     let first = inside[pidx(1, 1, 1)];
     let uniform = (1..=BLOCK + 1).all(|z| {
-        (1..=BLOCK + 1).all(|y| inside[pidx(1, y, z)..=pidx(BLOCK + 1, y, z)].iter().all(|&i| i == first))
+        (1..=BLOCK + 1).all(|y| {
+            inside[pidx(1, y, z)..=pidx(BLOCK + 1, y, z)]
+                .iter()
+                .all(|&i| i == first)
+        })
     });
     if uniform {
         return None;
@@ -221,9 +225,8 @@ fn block_surface(
                     }
                     let (f0, f1) = (values[i] as f64, values[j] as f64);
                     let t = (iso - f0) / (f1 - f0);
-                    let mut p = [0, 1, 2].map(|a| {
-                        origin[a] + h * (base[a] + [x, y, z][a] as i64) as f64
-                    });
+                    let mut p =
+                        [0, 1, 2].map(|a| origin[a] + h * (base[a] + [x, y, z][a] as i64) as f64);
                     p[axis] += h * t;
                     let (g0, g1) = (gradient(i), gradient(j));
                     let g = [0, 1, 2].map(|a| g0[a] + t * (g1[a] - g0[a]));

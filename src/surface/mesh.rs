@@ -107,15 +107,10 @@ impl Mesh {
         let mut directed: Vec<u64> = self
             .triangles
             .par_iter()
-            .flat_map_iter(|t| {
-                (0..3).map(move |k| ((t[k] as u64) << 32) | t[(k + 1) % 3] as u64)
-            })
+            .flat_map_iter(|t| (0..3).map(move |k| ((t[k] as u64) << 32) | t[(k + 1) % 3] as u64))
             .collect();
         directed.par_sort_unstable();
-        let misoriented_edges = directed
-            .par_windows(2)
-            .filter(|w| w[0] == w[1])
-            .count();
+        let misoriented_edges = directed.par_windows(2).filter(|w| w[0] == w[1]).count();
         let mut undirected: Vec<u64> = directed
             .par_iter()
             .map(|&d| {

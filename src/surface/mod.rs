@@ -37,7 +37,10 @@ pub use grid::SparseGrid;
 pub use marching_cubes::marching_cubes;
 pub use mesh::{EdgeReport, Mesh};
 pub use ply::write_ply;
-pub use povray::{render_povray, write_povray_mesh, write_povray_scene, SceneSettings, UpAxis};
+pub use povray::{
+    render_povray, render_povray_using, write_povray_mesh, write_povray_scene, SceneSettings,
+    UpAxis,
+};
 pub use vtp::write_vtp;
 
 /// Parameters of the surface reconstruction.

@@ -86,7 +86,10 @@ pub fn write_povray_mesh(mesh: &Mesh, path: &Path, up: UpAxis) -> Result<(), Sur
         let _ = write!(s, "<{},{},{}>", t[0], t[2], t[1]);
     });
     write_atomically(path, |w| {
-        writeln!(w, "// Free surface of the fluid (marching cubes), written by mps.")?;
+        writeln!(
+            w,
+            "// Free surface of the fluid (marching cubes), written by mps."
+        )?;
         writeln!(
             w,
             "// {} vertices, {} triangles; POV-Ray coordinates (left-handed, y up).",
@@ -102,9 +105,17 @@ pub fn write_povray_mesh(mesh: &Mesh, path: &Path, up: UpAxis) -> Result<(), Sur
         writeln!(w, "#declare {MESH_NAME} = mesh2 {{")?;
         writeln!(w, "  vertex_vectors {{ {},\n    ", mesh.vertices.len())?;
         verts.iter().try_for_each(|s| w.write_all(s.as_bytes()))?;
-        writeln!(w, "\n  }}\n  normal_vectors {{ {},\n    ", mesh.normals.len())?;
+        writeln!(
+            w,
+            "\n  }}\n  normal_vectors {{ {},\n    ",
+            mesh.normals.len()
+        )?;
         norms.iter().try_for_each(|s| w.write_all(s.as_bytes()))?;
-        writeln!(w, "\n  }}\n  face_indices {{ {},\n    ", mesh.triangles.len())?;
+        writeln!(
+            w,
+            "\n  }}\n  face_indices {{ {},\n    ",
+            mesh.triangles.len()
+        )?;
         faces.iter().try_for_each(|s| w.write_all(s.as_bytes()))?;
         writeln!(w, "\n  }}\n  inside_vector <0, 1, 0>\n}}")
     })
@@ -192,16 +203,20 @@ impl SceneSettings {
                 allowed,
             })
         };
-        if !(self.camera_angle > 0.0 && self.camera_angle < 180.0) {
+        if self.camera_angle.is_nan() || self.camera_angle <= 0.0 || self.camera_angle >= 180.0 {
             return bad("camera_angle", self.camera_angle, "degrees in (0, 180)");
         }
         if self.width == 0 || self.height == 0 {
-            return bad("width/height", self.width.min(self.height) as f64, "at least 1 pixel");
+            return bad(
+                "width/height",
+                self.width.min(self.height) as f64,
+                "at least 1 pixel",
+            );
         }
         if !(0.0..=1.0).contains(&self.water_filter) {
             return bad("water_filter", self.water_filter, "a fraction in [0, 1]");
         }
-        if !(self.water_ior >= 1.0) {
+        if self.water_ior.is_nan() || self.water_ior < 1.0 {
             return bad("water_ior", self.water_ior, "an index of refraction ≥ 1");
         }
         let d = [0, 1, 2].map(|a| self.camera_location[a] - self.look_at[a]);
@@ -229,12 +244,22 @@ pub fn write_povray_scene(
     };
     let rgb = |c: [f64; 3]| format!("rgb <{},{},{}>", c[0], c[1], c[2]);
     let (lo, hi) = (settings.tank_min, settings.tank_max);
-    let size = (0..3).map(|a| (hi[a] - lo[a]).abs()).fold(0.0, f64::max).max(1e-9);
+    let size = (0..3)
+        .map(|a| (hi[a] - lo[a]).abs())
+        .fold(0.0, f64::max)
+        .max(1e-9);
     let radius = 0.004 * size;
     let mut s = String::new();
-    let _ = writeln!(s, "// Free-surface scene written by mps. Render: povray +I<this> +O<out>.png +W{} +H{} -D", settings.width, settings.height);
+    let _ = writeln!(
+        s,
+        "// Free-surface scene written by mps. Render in this folder (the include is found relative to\n// the working directory): povray +I<this file> +O<out>.png +W{} +H{} -D",
+        settings.width, settings.height
+    );
     let _ = writeln!(s, "#version 3.7;");
-    let _ = writeln!(s, "global_settings {{ assumed_gamma 1.0 max_trace_level 12 }}");
+    let _ = writeln!(
+        s,
+        "global_settings {{ assumed_gamma 1.0 max_trace_level 12 }}"
+    );
     let _ = writeln!(s, "#include \"{include_name}\"");
     let _ = writeln!(s, "background {{ {} }}", rgb(settings.background));
     let _ = writeln!(
@@ -295,7 +320,23 @@ pub fn write_povray_scene(
 ///
 /// Errors: [`SurfaceError::PovrayMissing`] when `povray` is not installed (Debian package
 /// `povray`), [`SurfaceError::PovrayFailed`] with povray's messages when it fails.
-pub fn render_povray(scene: &Path, png: &Path, width: u32, height: u32) -> Result<(), SurfaceError> {
+pub fn render_povray(
+    scene: &Path,
+    png: &Path,
+    width: u32,
+    height: u32,
+) -> Result<(), SurfaceError> {
+    render_povray_using(std::ffi::OsStr::new("povray"), scene, png, width, height)
+}
+
+/// [`render_povray`] with another POV-Ray executable (a name looked up on PATH, or a path).
+pub fn render_povray_using(
+    program: &std::ffi::OsStr,
+    scene: &Path,
+    png: &Path,
+    width: u32,
+    height: u32,
+) -> Result<(), SurfaceError> {
     if width == 0 || height == 0 {
         return Err(SurfaceError::InvalidParameter {
             name: "width/height",
@@ -314,8 +355,12 @@ pub fn render_povray(scene: &Path, png: &Path, width: u32, height: u32) -> Resul
     let name = scene
         .file_name()
         .ok_or_else(|| io(std::io::Error::other("the scene path has no file name")))?;
-    let tmp = format!(".{}.render{}.png", name.to_string_lossy(), std::process::id());
-    let out = Command::new("povray")
+    let tmp = format!(
+        ".{}.render{}.png",
+        name.to_string_lossy(),
+        std::process::id()
+    );
+    let out = Command::new(program)
         .current_dir(&dir)
         .arg(format!("+I{}", name.to_string_lossy()))
         .arg(format!("+O{tmp}"))

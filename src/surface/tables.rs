@@ -99,9 +99,8 @@ fn faces() -> [[usize; 4]; 6] {
         for side in 0..2 {
             // (u, v) = (0,0), (1,0), (1,1), (0,1) is counter-clockwise about +axis because
             // u × v = axis for cyclic axes; the face at side 0 has normal −axis: reverse it.
-            let mut ring = [(0, 0), (1, 0), (1, 1), (0, 1)].map(|(a, b): (usize, usize)| {
-                (side << axis) | (a << u) | (b << v)
-            });
+            let mut ring = [(0, 0), (1, 0), (1, 1), (0, 1)]
+                .map(|(a, b): (usize, usize)| (side << axis) | (a << u) | (b << v));
             if side == 0 {
                 ring.reverse();
             }
@@ -157,7 +156,10 @@ fn build_case(case: usize) -> CaseTriangles {
             out.edges[k + 1] = lp[i] as u8;
             out.edges[k + 2] = lp[i + 1] as u8;
             out.count += 1;
-            assert!((out.count as usize) <= MAX_TRIANGLES, "case {case}: too many triangles");
+            assert!(
+                (out.count as usize) <= MAX_TRIANGLES,
+                "case {case}: too many triangles"
+            );
         }
     }
     out

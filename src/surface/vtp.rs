@@ -22,8 +22,16 @@ pub fn base64(data: &[u8]) -> String {
         let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
         out.push(ALPHABET[(n >> 18) as usize & 63]);
         out.push(ALPHABET[(n >> 12) as usize & 63]);
-        out.push(if c.len() > 1 { ALPHABET[(n >> 6) as usize & 63] } else { b'=' });
-        out.push(if c.len() > 2 { ALPHABET[n as usize & 63] } else { b'=' });
+        out.push(if c.len() > 1 {
+            ALPHABET[(n >> 6) as usize & 63]
+        } else {
+            b'='
+        });
+        out.push(if c.len() > 2 {
+            ALPHABET[n as usize & 63]
+        } else {
+            b'='
+        });
     }
     String::from_utf8(out).expect("base64 is ASCII")
 }
@@ -54,8 +62,12 @@ pub fn write_vtp(mesh: &Mesh, path: &Path) -> Result<(), SurfaceError> {
     for k in 1..=mesh.triangles.len() as u64 {
         offsets.extend_from_slice(&(3 * k as i64).to_le_bytes());
     }
-    let (points, normals, connectivity, offsets) =
-        (block(points), block(normals), block(connectivity), block(offsets));
+    let (points, normals, connectivity, offsets) = (
+        block(points),
+        block(normals),
+        block(connectivity),
+        block(offsets),
+    );
     write_atomically(path, |w| {
         write!(
             w,
