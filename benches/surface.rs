@@ -93,7 +93,11 @@ fn main() {
         for (b, t) in best.iter_mut().zip(times) {
             *b = b.min(t);
         }
-        stats = (grid.block_count(), mesh.vertices.len(), mesh.triangles.len());
+        stats = (
+            grid.block_count(),
+            mesh.vertices.len(),
+            mesh.triangles.len(),
+        );
         drop(mesh);
         drop(grid);
     }
@@ -121,7 +125,9 @@ fn main() {
     }
 
     match splashsurf() {
-        None => println!("splashsurf: not found (cargo install splashsurf --version 0.14.1), comparison skipped"),
+        None => println!(
+            "splashsurf: not found (cargo install splashsurf --version 0.14.1), comparison skipped"
+        ),
         Some(exe) => {
             let xyz = dir.join("block.xyz");
             let mut bytes = Vec::with_capacity(np * 12);
