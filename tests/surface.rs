@@ -216,6 +216,12 @@ fn bad_input_gives_clear_errors() {
         "{msg}"
     );
 
+    // a slab so thick its grid cannot fit: refused before anything is allocated
+    let e = reconstruct(&[[0.0; 3]], &params.clone().with_slab(1e5)).unwrap_err();
+    assert!(matches!(e, SurfaceError::GridTooLarge { .. }), "{e}");
+    let e = reconstruct(&[[0.0; 3]], &params.clone().with_slab(1e300)).unwrap_err();
+    assert!(e.to_string().contains("`slab_thickness` = 1e300"), "{e}");
+
     let e = reconstruct(&[[0.0, f64::NAN, 0.0]], &params).unwrap_err();
     assert!(
         matches!(e, SurfaceError::NonFinitePosition { index: 0, .. }),

@@ -99,6 +99,13 @@ fn validate(positions: &[[f64; 3]], params: &SurfaceParams) -> Result<(), Surfac
     }
     if let Some(t) = params.slab_thickness {
         positive("slab_thickness", t)?;
+        if t / params.spacing > 1e9 {
+            return Err(SurfaceError::InvalidParameter {
+                name: "slab_thickness",
+                value: t,
+                allowed: "at most 1e9 grid spacings",
+            });
+        }
     }
     if positions.is_empty() {
         return Err(SurfaceError::NoParticles);
@@ -182,20 +189,18 @@ fn reach_blocks(params: &SurfaceParams) -> i32 {
     m.div_ceil(BLOCK) as i32
 }
 
-fn check_memory(
-    blocks: usize,
-    particles: usize,
-    params: &SurfaceParams,
-) -> Result<(), SurfaceError> {
+fn check_memory(blocks: u64, particles: usize, params: &SurfaceParams) -> Result<(), SurfaceError> {
     // field values (4 B/point) + worst case edge→vertex maps of marching cubes (12 B/point)
     // + the bin-sorted particles (40 B each).
     let per_block = (BLOCK_POINTS * 16 + 64) as u64;
-    let needed = blocks as u64 * per_block + particles as u64 * 40;
+    let needed = blocks
+        .saturating_mul(per_block)
+        .saturating_add(particles as u64 * 40);
     if needed > params.memory_limit {
         return Err(SurfaceError::GridTooLarge {
             needed_mib: needed.div_ceil(1 << 20),
             limit_mib: params.memory_limit >> 20,
-            blocks: blocks as u64,
+            blocks,
             points_per_block: BLOCK_POINTS as u64,
             spacing: params.spacing,
         });
@@ -311,7 +316,7 @@ pub fn colour_field(
         None => {
             let bins = bin(positions, h, 3);
             let blocks = active_blocks(&bins, d, 3);
-            check_memory(blocks.len(), positions.len(), params)?;
+            check_memory(blocks.len() as u64, positions.len(), params)?;
             let scale =
                 (1.0 / lattice_sum(params.particle_spacing, params.kernel_radius, 3)) as f32;
             let data = blocks
@@ -330,8 +335,13 @@ pub fn colour_field(
             let columns = active_blocks(&bins, d, 2);
             let half = 0.5 * thickness / h; // in grid units
             let (k0, k1) = ((-half).floor() as i64 - 3, half.ceil() as i64 + 3);
+            let nz = (block_of(k1) - block_of(k0) + 1) as u64;
+            check_memory(
+                (columns.len() as u64).saturating_mul(nz),
+                positions.len(),
+                params,
+            )?;
             let zblocks: Vec<i32> = (block_of(k0)..=block_of(k1)).map(|b| b as i32).collect();
-            check_memory(columns.len() * zblocks.len(), positions.len(), params)?;
             let scale =
                 (1.0 / lattice_sum(params.particle_spacing, params.kernel_radius, 2)) as f32;
             let iso = params.iso_level;
