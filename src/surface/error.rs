@@ -10,7 +10,7 @@ pub enum SurfaceError {
     NoParticles,
 
     /// A numerical parameter is out of its allowed range.
-    #[error("invalid surface parameter `{name}` = {value}: {allowed}")]
+    #[error("invalid surface parameter `{name}` = {value:?}: {allowed}")]
     InvalidParameter {
         /// Parameter name as in [`crate::surface::SurfaceParams`] / [`crate::surface::SceneSettings`].
         name: &'static str,
