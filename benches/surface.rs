@@ -63,8 +63,27 @@ fn main() {
         rayon::current_num_threads()
     );
 
+    // splashsurf input: binary little-endian f32 triples
+    let exe = splashsurf();
+    let xyz = dir.join("block.xyz");
+    if exe.is_some() {
+        let mut bytes = Vec::with_capacity(np * 12);
+        for p in &positions {
+            for v in p {
+                bytes.extend_from_slice(&(*v as f32).to_le_bytes());
+            }
+        }
+        std::fs::write(&xyz, bytes).unwrap();
+    } else {
+        println!(
+            "splashsurf: not found (cargo install splashsurf --version 0.14.1), comparison skipped"
+        );
+    }
+
+    // The two tools alternate in each repetition, so both see the same machine load.
     let reps = 3;
     let mut best = [f64::INFINITY; 6];
+    let mut best_ss = f64::INFINITY;
     let mut stats = (0, 0, 0);
     for rep in 0..reps {
         let t0 = Instant::now();
@@ -87,7 +106,7 @@ fn main() {
             secs(t2 - t0),
         ];
         println!(
-            "  run {rep}: field {:.3} s, marching cubes {:.3} s, vtp {:.3} s, ply {:.3} s, povray inc {:.3} s",
+            "  run {rep}: mps field {:.3} s, marching cubes {:.3} s, vtp {:.3} s, ply {:.3} s, povray inc {:.3} s",
             times[0], times[1], times[2], times[3], times[4]
         );
         for (b, t) in best.iter_mut().zip(times) {
@@ -100,13 +119,49 @@ fn main() {
         );
         drop(mesh);
         drop(grid);
+
+        if let Some(exe) = &exe {
+            let out = dir.join("block_splashsurf.ply");
+            let mut cmd = if Path::new("/usr/bin/time").exists() {
+                let mut c = Command::new("/usr/bin/time");
+                c.arg("-f").arg("%M").arg(exe);
+                c
+            } else {
+                Command::new(exe)
+            };
+            let t = Instant::now();
+            let r = cmd
+                .arg("reconstruct")
+                .arg(&xyz)
+                .arg(format!("-r={}", 0.5 * l0))
+                .args(["-l=2.0", "-c=1.0", "-t=0.6", "-q", "-o"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            let wall = secs(t.elapsed());
+            if r.status.success() {
+                let rss = String::from_utf8_lossy(&r.stderr)
+                    .lines()
+                    .last()
+                    .and_then(|l| l.trim().parse::<f64>().ok())
+                    .map(|kb| format!(", peak RSS {:.0} MiB", kb / 1024.0))
+                    .unwrap_or_default();
+                println!("  run {rep}: splashsurf {wall:.3} s wall (reading xyz, reconstruction, writing ply){rss}");
+                best_ss = best_ss.min(wall);
+            } else {
+                println!(
+                    "  splashsurf failed: {}",
+                    String::from_utf8_lossy(&r.stderr)
+                );
+            }
+        }
     }
     println!(
         "grid: {} blocks of 16³ points; mesh: {} vertices, {} triangles",
         stats.0, stats.1, stats.2
     );
     println!(
-        "best of {reps}: field {:.3} s, marching cubes {:.3} s (field + MC {:.3} s = {:.2} M particles/s)",
+        "mps best of {reps}: field {:.3} s, marching cubes {:.3} s (field + MC {:.3} s = {:.2} M particles/s)",
         best[0],
         best[1],
         best[5],
@@ -123,62 +178,13 @@ fn main() {
     if let Some(rss) = peak_rss_mib() {
         println!("  peak RSS of this process: {rss:.0} MiB (includes the 24 MB of f64 positions)");
     }
-
-    match splashsurf() {
-        None => println!(
-            "splashsurf: not found (cargo install splashsurf --version 0.14.1), comparison skipped"
-        ),
-        Some(exe) => {
-            let xyz = dir.join("block.xyz");
-            let mut bytes = Vec::with_capacity(np * 12);
-            for p in &positions {
-                for v in p {
-                    bytes.extend_from_slice(&(*v as f32).to_le_bytes());
-                }
-            }
-            std::fs::write(&xyz, bytes).unwrap();
-            let mut best_ss = f64::INFINITY;
-            for rep in 0..reps {
-                let out = dir.join("block_splashsurf.ply");
-                let t = Instant::now();
-                let mut cmd = if Path::new("/usr/bin/time").exists() {
-                    let mut c = Command::new("/usr/bin/time");
-                    c.arg("-f").arg("%M").arg(&exe);
-                    c
-                } else {
-                    Command::new(&exe)
-                };
-                let r = cmd
-                    .arg("reconstruct")
-                    .arg(&xyz)
-                    .arg(format!("-r={}", 0.5 * l0))
-                    .args(["-l=2.0", "-c=1.0", "-t=0.6", "-q", "-o"])
-                    .arg(&out)
-                    .output()
-                    .unwrap();
-                let wall = secs(t.elapsed());
-                if !r.status.success() {
-                    println!("splashsurf failed: {}", String::from_utf8_lossy(&r.stderr));
-                    break;
-                }
-                let rss = String::from_utf8_lossy(&r.stderr)
-                    .lines()
-                    .last()
-                    .and_then(|l| l.trim().parse::<f64>().ok())
-                    .map(|kb| format!(", peak RSS {:.0} MiB", kb / 1024.0))
-                    .unwrap_or_default();
-                println!("  splashsurf run {rep}: {wall:.3} s wall (incl. reading xyz, writing ply){rss}");
-                best_ss = best_ss.min(wall);
-            }
-            if best_ss.is_finite() {
-                println!(
-                    "splashsurf 0.14.1 best {best_ss:.3} s = {:.2} M particles/s; mps field + MC + ply best {:.3} s: {:.2}× faster",
-                    np as f64 / best_ss / 1e6,
-                    best[5] + best[3],
-                    best_ss / (best[5] + best[3])
-                );
-            }
-        }
+    if best_ss.is_finite() {
+        println!(
+            "splashsurf 0.14.1 best {best_ss:.3} s = {:.2} M particles/s; mps field + MC + ply {:.3} s is {:.1}x faster",
+            np as f64 / best_ss / 1e6,
+            best[5] + best[3],
+            best_ss / (best[5] + best[3])
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -190,9 +190,9 @@ fn reach_blocks(params: &SurfaceParams) -> i32 {
 }
 
 fn check_memory(blocks: u64, particles: usize, params: &SurfaceParams) -> Result<(), SurfaceError> {
-    // field values (4 B/point) + worst case edge→vertex maps of marching cubes (12 B/point)
+    // field values (4 B/point) + worst case edge→vertex maps of marching cubes (6 B/point)
     // + the bin-sorted particles (40 B each).
-    let per_block = (BLOCK_POINTS * 16 + 64) as u64;
+    let per_block = (BLOCK_POINTS * 10 + 64) as u64;
     let needed = blocks
         .saturating_mul(per_block)
         .saturating_add(particles as u64 * 40);

@@ -37,8 +37,9 @@ fn pidx(x: usize, y: usize, z: usize) -> usize {
 struct BlockSurface {
     vertices: Vec<[f64; 3]>,
     normals: Vec<[f64; 3]>,
-    /// local vertex index per owned edge `local_index · 3 + axis`, `u32::MAX` if not crossed
-    map: Vec<u32>,
+    /// local vertex index per owned edge `local_index · 3 + axis`, `u16::MAX` if not crossed
+    /// (a block owns 3 · 16³ = 12288 edges, so u16 suffices)
+    map: Vec<u16>,
     /// triangle corners as `slot << 16 | key` (slot = which of the 8 upper neighbours owns it)
     refs: Vec<[u32; 3]>,
 }
@@ -113,7 +114,7 @@ pub fn marching_cubes(grid: &SparseGrid, iso: f64) -> Result<Mesh, SurfaceError>
                             .as_ref()
                             .expect("owner block of a crossed edge has a surface");
                         let local = os.map[key];
-                        debug_assert_ne!(local, u32::MAX, "owner created the edge's vertex");
+                        debug_assert_ne!(local, u16::MAX, "owner created the edge's vertex");
                         (offsets[owner] + local as u64) as u32
                     })
                 })
@@ -211,7 +212,7 @@ fn block_surface(
     let mut s = BlockSurface {
         vertices: Vec::new(),
         normals: Vec::new(),
-        map: vec![u32::MAX; 3 * BLOCK_POINTS],
+        map: vec![u16::MAX; 3 * BLOCK_POINTS],
         refs: Vec::new(),
     };
     for z in 0..BLOCK {
@@ -239,7 +240,7 @@ fn block_surface(
                         n[axis] = if inside[i] { 1.0 } else { -1.0 };
                         n
                     };
-                    s.map[local_index(x, y, z) * 3 + axis] = s.vertices.len() as u32;
+                    s.map[local_index(x, y, z) * 3 + axis] = s.vertices.len() as u16;
                     s.vertices.push(p);
                     s.normals.push(n);
                 }

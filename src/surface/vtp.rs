@@ -3,6 +3,7 @@
 
 use super::atomic::write_atomically;
 use super::{Mesh, SurfaceError};
+use rayon::prelude::*;
 use std::io::Write;
 use std::path::Path;
 
@@ -41,7 +42,11 @@ fn block(data: Vec<u8>) -> String {
     let mut all = Vec::with_capacity(data.len() + 8);
     all.extend_from_slice(&(data.len() as u64).to_le_bytes());
     all.extend_from_slice(&data);
-    base64(&all)
+    // chunks of a multiple of 3 bytes encode independently
+    all.par_chunks(3 << 16)
+        .map(base64)
+        .collect::<Vec<_>>()
+        .concat()
 }
 
 /// Writes `mesh` as VTK XML PolyData with point normals (`Normals`), atomically.
