@@ -116,6 +116,40 @@ fn all_256_cube_cases_give_closed_oriented_surfaces() {
     }
 }
 
+/// White noise over 40³ points (3 blocks per axis, so every kind of block boundary is crossed):
+/// thousands of ambiguous faces, yet a closed, consistently oriented surface whose Euler
+/// characteristic is even (a sum of 2 − 2g over closed orientable components).
+#[test]
+fn random_field_gives_closed_oriented_surface() {
+    let n = 40;
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let v: Vec<f64> = (0..n * n * n)
+        .map(|_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        })
+        .collect();
+    let g = SparseGrid::from_dense([0.3, -0.2, 0.1], 0.1, [n; 3], &v, 0.0);
+    for iso in [0.2, 0.8] {
+        let m = marching_cubes(&g, iso).unwrap();
+        assert_closed(&m, "noise");
+        assert_eq!(m.euler_characteristic() % 2, 0, "iso {iso}");
+    }
+    let m = marching_cubes(&g, 0.5).unwrap();
+    assert_closed(&m, "noise");
+    assert_eq!(m.euler_characteristic() % 2, 0);
+    assert!(m.volume() > 0.0);
+    // about half the points are inside: the enclosed volume is near half the box
+    let box_volume = (0.1 * (n - 1) as f64).powi(3);
+    assert!(
+        (m.volume() / box_volume - 0.5).abs() < 0.1,
+        "{}",
+        m.volume() / box_volume
+    );
+}
+
 fn lattice(n: [usize; 3], l0: f64, offset: [f64; 3]) -> Vec<[f64; 3]> {
     let mut p = Vec::with_capacity(n[0] * n[1] * n[2]);
     for k in 0..n[2] {

@@ -15,7 +15,9 @@
 //! consistently oriented.
 //!
 //! Every crossed edge is an exit on one of its two faces and an entry on the other, so the
-//! segments join into closed directed loops; each loop is triangulated as a fan. The loops run
+//! segments join into closed directed loops. Each loop is triangulated without diagonals between
+//! two vertices on one cube face (the neighbour might draw the same one), so every mesh edge is in
+//! exactly two triangles. The loops run
 //! counter-clockwise seen from outside the inside region, so the triangles' right-hand normals
 //! point out of the region `{value > iso}`.
 
@@ -110,6 +112,52 @@ fn faces() -> [[usize; 4]; 6] {
     f
 }
 
+/// The two faces (indices into [`faces`]) that contain each edge.
+fn edge_faces() -> [[usize; 2]; 12] {
+    let f = faces();
+    std::array::from_fn(|e| {
+        let (c, axis) = EDGES[e];
+        let d = c | (1 << axis);
+        let mut out = [usize::MAX; 2];
+        let mut k = 0;
+        for (fi, ring) in f.iter().enumerate() {
+            if ring.contains(&c) && ring.contains(&d) {
+                out[k] = fi;
+                k += 1;
+            }
+        }
+        out
+    })
+}
+
+/// Triangulates the loop polygon `i ..= j` (loop order) into `tris`, using as diagonals only
+/// vertex pairs `allowed` (crossed edges that share no cube face). A diagonal between two
+/// vertices on one face would lie in that face, where the neighbouring cell may draw the same
+/// diagonal: that edge would then belong to four triangles. Returns false if impossible.
+fn triangulate(
+    i: usize,
+    j: usize,
+    allowed: &impl Fn(usize, usize) -> bool,
+    tris: &mut Vec<[usize; 3]>,
+) -> bool {
+    if j < i + 2 {
+        return true;
+    }
+    for k in i + 1..j {
+        let ok = (k == i + 1 || allowed(i, k)) && (k + 1 == j || allowed(k, j));
+        if !ok {
+            continue;
+        }
+        let mark = tris.len();
+        tris.push([i, k, j]);
+        if triangulate(i, k, allowed, tris) && triangulate(k, j, allowed, tris) {
+            return true;
+        }
+        tris.truncate(mark);
+    }
+    false
+}
+
 fn build_case(case: usize) -> CaseTriangles {
     let inside = |c: usize| case & (1 << c) != 0;
     // next[e] = edge that the directed segment starting at crossing e goes to.
@@ -150,11 +198,19 @@ fn build_case(case: usize) -> CaseTriangles {
             e = next[e];
         }
         debug_assert_eq!(e, start, "segments form closed loops");
-        for i in 1..lp.len() - 1 {
+        let mut tris = Vec::new();
+        let faces_of = edge_faces();
+        let allowed =
+            |a: usize, b: usize| faces_of[lp[a]].iter().all(|f| !faces_of[lp[b]].contains(f));
+        assert!(
+            triangulate(0, lp.len() - 1, &allowed, &mut tris),
+            "case {case}: no triangulation without face diagonals"
+        );
+        for [a, b, c] in tris {
             let k = 3 * out.count as usize;
-            out.edges[k] = lp[0] as u8;
-            out.edges[k + 1] = lp[i] as u8;
-            out.edges[k + 2] = lp[i + 1] as u8;
+            out.edges[k] = lp[a] as u8;
+            out.edges[k + 1] = lp[b] as u8;
+            out.edges[k + 2] = lp[c] as u8;
             out.count += 1;
             assert!(
                 (out.count as usize) <= MAX_TRIANGLES,
