@@ -46,19 +46,19 @@ pub use vtp::write_vtp;
 /// Parameters of the surface reconstruction.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceParams {
-    /// Initial particle spacing `l₀` [m]: normalises the colour field to 1 inside the fluid.
+    /// Initial particle spacing `l₀` (m): normalises the colour field to 1 inside the fluid.
     pub particle_spacing: f64,
-    /// Grid spacing `h` of marching cubes [m] (default `l₀/2`).
+    /// Grid spacing `h` of marching cubes (m) (default `l₀/2`).
     pub spacing: f64,
-    /// Kernel support radius `R` [m] (default `2 l₀`).
+    /// Kernel support radius `R` (m) (default `2 l₀`).
     pub kernel_radius: f64,
     /// Iso-level of the colour field (default ½). The field is 1 inside a lattice block and falls
     /// to ½ where a flat block's volume `N l₀³` ends (half the kernel support lies in the fluid),
     /// so ½ keeps the enclosed volume equal to the particles' volume; must be > 0.
     pub iso_level: f64,
-    /// `Some(T)`: 2D input (all z = 0), the surface of the field extruded over `|z| ≤ T/2` [m].
+    /// `Some(T)`: 2D input (all z = 0), the surface of the field extruded over `|z| ≤ T/2` (m).
     pub slab_thickness: Option<f64>,
-    /// Cap on the grid's memory [bytes], checked with an estimate before allocating (default
+    /// Cap on the grid's memory (bytes), checked with an estimate before allocating (default
     /// 8 GiB).
     pub memory_limit: u64,
 }

@@ -130,7 +130,7 @@ pub struct SceneSettings {
     pub camera_location: [f64; 3],
     /// Point the camera looks at.
     pub look_at: [f64; 3],
-    /// Horizontal field of view [degrees], in (0, 180).
+    /// Horizontal field of view (degrees), in (0, 180).
     pub camera_angle: f64,
     /// White point lights.
     pub lights: Vec<[f64; 3]>,
@@ -144,9 +144,9 @@ pub struct SceneSettings {
     pub tank_min: [f64; 3],
     /// Tank inner box, upper corner.
     pub tank_max: [f64; 3],
-    /// Image size [pixels] (sets the aspect ratio; pass the same to [`render_povray`]).
+    /// Image size (pixels) (sets the aspect ratio; pass the same to [`render_povray`]).
     pub width: u32,
-    /// Image height [pixels].
+    /// Image height (pixels).
     pub height: u32,
     /// Sky colour (rgb).
     pub background: [f64; 3],
