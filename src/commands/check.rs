@@ -4,12 +4,13 @@ use std::process::ExitCode;
 
 use mps::case::Case;
 use mps::model::Model;
+use mps::petsc::Petsc;
 use mps::particles::Kind;
 use mps::step::Simulation;
 
 use super::case_args::{CaseArgs, BAD_CASE};
 
-pub fn run(args: &CaseArgs) -> anyhow::Result<ExitCode> {
+pub fn run(petsc: &Petsc, args: &CaseArgs) -> anyhow::Result<ExitCode> {
     let case = match args.load() {
         Ok(c) => c,
         Err(e) => {
@@ -18,12 +19,12 @@ pub fn run(args: &CaseArgs) -> anyhow::Result<ExitCode> {
         }
     };
     match case.dimension {
-        2 => report::<2>(&case),
-        _ => report::<3>(&case),
+        2 => report::<2>(petsc, &case),
+        _ => report::<3>(petsc, &case),
     }
 }
 
-fn report<const D: usize>(case: &Case) -> anyhow::Result<ExitCode> {
+fn report<const D: usize>(petsc: &Petsc, case: &Case) -> anyhow::Result<ExitCode> {
     let sim = Simulation::<D>::new(case);
     let p = &sim.particles;
     let m: &Model<D> = &sim.model;
@@ -69,6 +70,6 @@ fn report<const D: usize>(case: &Case) -> anyhow::Result<ExitCode> {
             "off"
         }
     );
-    super::print(&out)?;
+    super::print(petsc, &out)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -50,7 +50,7 @@ pub fn run(cli: Cli, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
         Command::Info => info::run(&petsc),
         Command::Poisson(args) => poisson::run(&petsc, args),
         Command::Run(args) => run::run(&petsc, args, petsc_args),
-        Command::Check(args) => check::run(args),
+        Command::Check(args) => check::run(&petsc, args),
     };
     match result {
         Ok(code) => {

@@ -231,7 +231,7 @@ fn run_case<const D: usize>(
                 if s.interrupted {
                     out += "interrupted: a checkpoint was written; continue with --resume\n";
                 }
-                super::print(&out)?;
+                super::print(petsc, &out)?;
             }
             Ok(code)
         }
