@@ -1,7 +1,7 @@
 //! Neighbour search on a uniform cell grid, rebuilt every step.
 //!
-//! Space is cut into cubic cells as wide as the search radius; particles are counting-sorted into
-//! cells, so each particle's neighbours lie in its own cell and the `3^D` around it. The build is
+//! Space is cut into cubic cells half as wide as the search radius; particles are counting-sorted
+//! into cells, so each particle's neighbours lie in the `5^D` cells around its own. The build is
 //! O(N) and parallel (rayon); one search at the largest radius in use serves every operator,
 //! which then keeps the neighbours inside its own radius.
 //!
@@ -78,7 +78,9 @@ impl NeighbourList {
         {
             return Err(NeighbourError::NonFinite { index });
         }
-        let grid = CellGrid::new(positions, radius)?;
+        // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the area
+        // hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as many).
+        let grid = CellGrid::new(positions, 0.5 * radius)?;
         let r2 = radius * radius;
         let offsets = grid.neighbour_cell_offsets();
 
@@ -281,15 +283,15 @@ impl<const D: usize> CellGrid<D> {
         idx
     }
 
-    /// The `3^D` offsets in {-1, 0, 1}^D, in lexicographic order.
+    /// The `5^D` offsets in {-2, …, 2}^D, in lexicographic order.
     fn neighbour_cell_offsets(&self) -> Vec<[i64; D]> {
-        let mut out = Vec::with_capacity(3usize.pow(D as u32));
-        for k in 0..3usize.pow(D as u32) {
+        let mut out = Vec::with_capacity(5usize.pow(D as u32));
+        for k in 0..5usize.pow(D as u32) {
             let mut off = [0i64; D];
             let mut rest = k;
             for d in (0..D).rev() {
-                off[d] = (rest % 3) as i64 - 1;
-                rest /= 3;
+                off[d] = (rest % 5) as i64 - 2;
+                rest /= 5;
             }
             out.push(off);
         }
