@@ -60,16 +60,17 @@ impl NeighbourList {
         n_query: usize,
         radius: f64,
     ) -> Result<Self, NeighbourError> {
-        Self::build_for(positions, n_query, radius, |_| true)
+        Self::build_for(positions, n_query, radius, |_| radius)
     }
 
-    /// As [`NeighbourList::build`], but only the query particles `wanted` accepts get a list
-    /// (the others get an empty one): dummy particles, say, which no operator is evaluated at.
+    /// As [`NeighbourList::build`], with a radius of its own for each query particle, at most
+    /// `radius` (0 gives an empty list): fluid particles need the viscous radius, wall
+    /// particles only the pressure radius, dummy particles nothing.
     pub fn build_for<const D: usize>(
         positions: &[VecD<D>],
         n_query: usize,
         radius: f64,
-        wanted: impl Fn(usize) -> bool + Sync,
+        radius_of: impl Fn(usize) -> f64 + Sync,
     ) -> Result<Self, NeighbourError> {
         assert!(radius > 0.0 && n_query <= positions.len());
         if let Some(index) = positions
@@ -81,7 +82,6 @@ impl NeighbourList {
         // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the area
         // hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as many).
         let grid = CellGrid::new(positions, 0.5 * radius)?;
-        let r2 = radius * radius;
         let offsets = grid.neighbour_cell_offsets();
 
         // Each chunk of query particles gathers its lists on its own; the chunks are then joined
@@ -95,10 +95,12 @@ impl NeighbourList {
                 let mut found = Vec::new();
                 for i in start..end {
                     let before = found.len();
-                    if !wanted(i) {
+                    let ri = radius_of(i).min(radius);
+                    if ri <= 0.0 {
                         counts.push(0);
                         continue;
                     }
+                    let r2 = ri * ri;
                     let pi = positions[i];
                     let ci = grid.cell_coords(&pi);
                     for off in &offsets {

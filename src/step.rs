@@ -216,11 +216,16 @@ impl<const D: usize> Simulation<D> {
 
         // One neighbour search, at the largest radius plus a skin, serves every operator: the
         // viscous term walks the long list, the pressure operators a short one cut from it.
-        // Dummy particles need no list: no operator is evaluated at them.
+        // Only fluid particles need the long list (viscosity), wall particles the short one, and
+        // dummy particles none: no operator is evaluated at them.
         let (neighbours, near) = t
             .time(Phase::NeighbourSearch, || {
                 let long = NeighbourList::build_for(&p.position, p.n_owned, m.search_radius, |i| {
-                    p.kind[i] != Kind::Dummy
+                    match p.kind[i] {
+                        Kind::Fluid => m.search_radius,
+                        Kind::Wall => m.pressure_search_radius,
+                        Kind::Dummy => 0.0,
+                    }
                 })?;
                 let short = long.within(&p.position, m.pressure_search_radius);
                 Ok((long, short))

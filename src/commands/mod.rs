@@ -5,6 +5,7 @@ mod check;
 mod info;
 mod poisson;
 mod run;
+mod surface;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -41,6 +42,11 @@ enum Command {
     /// Validate a case and print what it derives (particle counts, n0 and λ per radius, the
     /// first Δt) without running it.
     Check(case_args::CaseArgs),
+    /// Build the free surface of a run's frames (marching cubes over a colour field) as
+    /// POV-Ray meshes and scenes, PLY and VTP.
+    Surface(surface::SurfaceArgs),
+    /// Render the POV-Ray scenes of `mps surface` to PNG with Debian's povray.
+    Render(surface::RenderArgs),
 }
 
 /// Initialises PETSc with `petsc_args`, runs the subcommand, warns about unused options.
@@ -51,6 +57,8 @@ pub fn run(cli: Cli, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
         Command::Poisson(args) => poisson::run(&petsc, args),
         Command::Run(args) => run::run(&petsc, args, petsc_args),
         Command::Check(args) => check::run(&petsc, args),
+        Command::Surface(args) => surface::surface(&petsc, args),
+        Command::Render(args) => surface::render(&petsc, args),
     };
     match result {
         Ok(code) => {

@@ -1,0 +1,204 @@
+//! The solver's physics, end to end through `mps run` with PETSc: the hydrostatic tank, the
+//! paper's dam break in all six variants against Martin & Moyce (1952), and the 3D dam break
+//! against the 2D one.
+//!
+//! Each run is a subprocess (PETSc is initialised once per process; tests are threads), so the
+//! test harness runs two of them at a time on a two-core machine.
+
+use mps::output::{read_vtu, Pvd, FLUID};
+use mps::validation::front_rms_error;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const MPS: &str = env!("CARGO_BIN_EXE_mps");
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("dam-break-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Runs `mps run` and returns its output folder; panics with stderr on failure.
+fn run(name: &str, args: &[&str]) -> PathBuf {
+    let dir = out_dir(name);
+    let o = Command::new(MPS)
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&dir)
+        .arg("-q")
+        .env_remove("PETSC_OPTIONS")
+        .output()
+        .expect("run mps");
+    assert!(
+        o.status.success(),
+        "{name}: mps run failed ({}): {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    dir
+}
+
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+/// (T, Z) of `front.csv`.
+fn front(dir: &Path) -> Vec<(f64, f64)> {
+    let (h, rows) = csv(&dir.join("front.csv"));
+    assert_eq!(h, ["time", "x_front", "T", "Z"]);
+    rows.iter()
+        .map(|r| (r[2].parse().unwrap(), r[3].parse().unwrap()))
+        .collect()
+}
+
+/// x_front at simulated time `t` (the first row at or after it).
+fn front_at(dir: &Path, t: f64) -> f64 {
+    let (_, rows) = csv(&dir.join("front.csv"));
+    rows.iter()
+        .find(|r| r[0].parse::<f64>().unwrap() >= t - 1e-9)
+        .map(|r| r[1].parse().unwrap())
+        .expect("the run reached t")
+}
+
+/// Every step's KSP converged.
+fn assert_all_converged(dir: &Path) {
+    let (h, rows) = csv(&dir.join("steps.csv"));
+    let k = h.iter().position(|c| c == "ksp_reason").unwrap();
+    assert!(!rows.is_empty());
+    for r in &rows {
+        assert!(
+            r[k].starts_with("CONVERGED") || r[k] == "EMPTY",
+            "step {}: {}",
+            r[0],
+            r[k]
+        );
+    }
+}
+
+/// No fluid particle went through a wall or the floor, in any particle file: x within the
+/// tank's inner faces (and z in 3D), y above the floor, to half a spacing (a particle's centre
+/// sits l0/2 from a face when it touches it, and the wall particles push back from there).
+fn assert_none_lost(dir: &Path, tank: &[f64], l0: f64) {
+    let pvd = Pvd::read(&dir.join("particles.pvd")).unwrap();
+    assert!(pvd.entries().len() > 10);
+    for e in pvd.entries() {
+        let f = read_vtu(&dir.join(&e.file)).unwrap();
+        for (p, &t) in f.positions.iter().zip(&f.particle_type) {
+            if t != FLUID {
+                continue;
+            }
+            let inside = p[0] > -0.5 * l0
+                && p[0] < tank[0] + 0.5 * l0
+                && p[1] > -0.5 * l0
+                && (tank.len() < 3 || (p[2] > -0.5 * l0 && p[2] < tank[2] + 0.5 * l0));
+            assert!(inside, "{}: t = {}: fluid particle at {p:?}", dir.display(), e.time);
+            assert!(p.iter().all(|c| c.is_finite()));
+        }
+        assert!(f.pressure.iter().all(|p| p.is_finite()));
+    }
+}
+
+const PAPER: &str = "cases/dam_break_paper.toml";
+const PAPER_TANK: [f64; 2] = [1.296, 0.972];
+const L0: f64 = 0.012;
+
+/// One of the paper's six variants to t = 1.0 s; returns the RMS front error (as is, shifted).
+fn variant(weight: &str, reduction: bool) -> (f64, f64) {
+    let name = format!("{weight}{}", if reduction { "" } else { "-noreduction" });
+    let mut args = vec![PAPER, "--weight", weight];
+    if !reduction {
+        args.push("--no-reduction");
+    }
+    let dir = run(&name, &args);
+    assert_all_converged(&dir);
+    assert_none_lost(&dir, &PAPER_TANK, L0);
+    let f = front(&dir);
+    assert!((f.last().unwrap().0 - 1.0 * (2.0f64 * 9.81 / 0.324).sqrt()).abs() < 1e-6);
+    // Martin & Moyce up to Z = 3.89 (T = 3.11, t = 0.40 s), before the front meets the wall.
+    let rms = front_rms_error(&f, 0.0, 3.89).unwrap();
+    let shifted = front_rms_error(&f, 0.175, 3.89).unwrap();
+    println!("{name}: front RMS error against Martin & Moyce {rms:.3} (T shifted by +0.175: {shifted:.3})");
+    (rms, shifted)
+}
+
+#[test]
+fn paper_log_with_reduction_follows_martin_and_moyce() {
+    let (rms, shifted) = variant("log", true);
+    // The bound for the paper's own variant.
+    assert!(rms <= 0.30, "RMS {rms}");
+    assert!(shifted <= 0.30, "shifted RMS {shifted}");
+}
+
+// The other five variants must run stably to 1 s; their fronts are reported, and bounded
+// loosely (a front off by more than half a column width would mean broken physics).
+#[test]
+fn paper_standard_with_reduction() {
+    assert!(variant("standard", true).0 < 0.5);
+}
+
+#[test]
+fn paper_kondo_koshizuka_with_reduction() {
+    assert!(variant("kondo-koshizuka", true).0 < 0.5);
+}
+
+#[test]
+fn paper_log_without_reduction() {
+    assert!(variant("log", false).0 < 0.5);
+}
+
+#[test]
+fn paper_standard_without_reduction() {
+    assert!(variant("standard", false).0 < 0.5);
+}
+
+#[test]
+fn paper_kondo_koshizuka_without_reduction() {
+    assert!(variant("kondo-koshizuka", false).0 < 0.5);
+}
+
+#[test]
+fn hydrostatic_pressure_is_reached() {
+    let dir = run("hydrostatic", &["cases/hydrostatic_2d.toml"]);
+    assert_all_converged(&dir);
+    let (rho, g, h) = (1000.0, 9.81, 0.24);
+    let pvd = Pvd::read(&dir.join("particles.pvd")).unwrap();
+    let end = pvd.entries().last().unwrap().time;
+    // Time average over the last 0.5 s of the frames, for the fluid in the lower half, of the
+    // pressure against ρ g (h − y): the ratio of the sums, so the deepest particles (largest
+    // pressure, least relative noise) weigh most.
+    let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
+    for e in pvd.entries().iter().filter(|e| e.time >= end - 0.5 + 1e-9) {
+        let f = read_vtu(&dir.join(&e.file)).unwrap();
+        for ((p, &t), &pr) in f.positions.iter().zip(&f.particle_type).zip(&f.pressure) {
+            if t == FLUID && p[1] < h / 2.0 {
+                num += pr;
+                den += rho * g * (h - p[1]);
+            }
+        }
+        frames += 1;
+    }
+    assert!(frames >= 40, "{frames} frames");
+    let ratio = num / den;
+    println!("hydrostatic: mean pressure / ρg(h − y) over the last 0.5 s, lower half: {ratio:.4}");
+    assert!((ratio - 1.0).abs() < 0.05, "ratio {ratio}");
+}
+
+#[test]
+fn dam_break_3d_front_tracks_the_2d_one() {
+    let d3 = run("3d", &["cases/dam_break_3d.toml"]);
+    assert_all_converged(&d3);
+    assert_none_lost(&d3, &[1.296, 0.66, 0.096], L0);
+    let fluid = read_vtu(&d3.join("particles_00000.vtu")).unwrap().len();
+    assert!(fluid >= 10_000, "{fluid} fluid particles");
+    let d2 = run("2d-for-3d", &[PAPER, "--end-time", "0.3"]);
+    let (x3, x2) = (front_at(&d3, 0.3), front_at(&d2, 0.3));
+    println!("front at t = 0.3 s: 3D {x3:.4} m, 2D {x2:.4} m");
+    assert!((x3 - x2).abs() <= 0.10 * x2, "3D {x3} vs 2D {x2}");
+}
