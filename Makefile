@@ -9,22 +9,44 @@ CARGO ?= $(shell command -v cargo 2>/dev/null || echo $(HOME)/.cargo/bin/cargo)
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 # petsc-dev brings Open MPI (mpicc, mpirun), hypre, MUMPS, ML and a Fortran/C toolchain;
-# libclang-dev is for bindgen, pkg-config finds PETSc, povray renders the results.
-DEB_PACKAGES := petsc-dev libclang-dev pkg-config povray
+# libclang-dev is for bindgen, pkg-config finds PETSc, povray renders the results;
+# python3-venv, libgl1 and libxrender1 are for the test clients (pyvista and VTK's wheels).
+DEB_PACKAGES := petsc-dev libclang-dev pkg-config povray python3-venv libgl1 libxrender1
 
-# The main job. (For now the PETSc self-check; the dam break replaces it.)
-DEMO_ARGS := poisson --n 300 -ksp_type cg -pc_type hypre
+# The main job: the paper's dam break end to end (run, free surface, POV-Ray renders at
+# t = 0.25 s and 0.5 s). DEMO_PETSC holds the PETSc options of the run.
+DEMO_OUT := out/dam_break_paper
+DEMO_PETSC := -ksp_type cg -pc_type icc
+MPS := ./target/release/mps
 
-.PHONY: all demo test deps lint clean
+# The test clients (pyvista, VTK) live in a venv under the build folder.
+VENV := target/venv
+VENV_STAMP := $(VENV)/.installed
+
+.PHONY: all demo test deps venv lint clean
 
 all: demo
 
 demo: deps
 	$(CARGO) build --release
-	./target/release/mps $(DEMO_ARGS)
+	$(MPS) run cases/dam_break_paper.toml --out $(DEMO_OUT) --overwrite $(DEMO_PETSC)
+	$(MPS) surface $(DEMO_OUT) --times 0.25,0.5 --width 640 --height 480
+	$(MPS) render $(DEMO_OUT) --times 0.25,0.5 --width 640 --height 480
+	mkdir -p docs
+	cp $(DEMO_OUT)/surface/surface_00025.png docs/dam_break_t0.25.png
+	cp $(DEMO_OUT)/surface/surface_00050.png docs/dam_break_t0.50.png
+	@echo "demo: results in $(DEMO_OUT); renders in docs/dam_break_t0.25.png and docs/dam_break_t0.50.png"
 
-test: deps
-	$(CARGO) test --release --workspace
+test: deps venv
+	MPS_PYTHON=$(CURDIR)/$(VENV)/bin/python $(CARGO) test --release --workspace
+
+venv: $(VENV_STAMP)
+
+# Rebuilt only when the pins change; quick otherwise.
+$(VENV_STAMP): tests/python/requirements.txt
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+	touch $@
 
 # Installs the Debian packages that are missing; quick (dpkg only) when all are there.
 deps:
@@ -38,11 +60,6 @@ deps:
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
 	fi
 	@[ -x "$(CARGO)" ] || { echo "make deps: cargo not found: install Rust >= 1.80 (https://rustup.rs)"; exit 1; }
-
-# ---------------------------------------------------------------------------------------------
-# Python venv (pyvista, for looking at results): the venv target goes HERE, and `test`/`demo`
-# depend on it once there is something that needs it.
-# ---------------------------------------------------------------------------------------------
 
 lint:
 	$(CARGO) fmt --all -- --check
