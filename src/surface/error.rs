@@ -83,6 +83,9 @@ pub enum SurfaceError {
         vertices: u64,
     },
 
+    /// Writing an output file failed (the atomic writer names the file and the step).
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// Writing an output file failed.
     #[error("cannot write {path}: {source}")]
     Write {

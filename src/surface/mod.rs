@@ -20,7 +20,6 @@
 //! assert!((mesh.volume() / (216.0 * l0 * l0 * l0) - 1.0).abs() < 0.15);
 //! ```
 
-mod atomic;
 mod error;
 pub mod field;
 pub mod grid;

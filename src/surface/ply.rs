@@ -1,14 +1,13 @@
 //! Stanford PLY writer (binary little endian), for Blender and MeshLab.
 
-use super::atomic::write_atomically;
+use crate::output::write_atomic;
 use super::{Mesh, SurfaceError};
-use std::io::Write;
 use std::path::Path;
 
 /// Writes `mesh` as binary little-endian PLY: `float x y z nx ny nz` per vertex, `uchar`-counted
 /// `uint` index lists per face (counter-clockwise from outside). Written atomically.
 pub fn write_ply(mesh: &Mesh, path: &Path) -> Result<(), SurfaceError> {
-    write_atomically(path, |w| {
+    write_atomic(path, |w| {
         write!(
             w,
             "ply\nformat binary_little_endian 1.0\ncomment mps free surface (marching cubes)\n\
@@ -35,4 +34,5 @@ pub fn write_ply(mesh: &Mesh, path: &Path) -> Result<(), SurfaceError> {
         }
         w.write_all(&buf)
     })
+    .map_err(SurfaceError::from)
 }

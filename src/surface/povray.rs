@@ -8,11 +8,10 @@
 //! written as `(a, c, b)`: POV's face normal `(c' − a') × (b' − a')` then equals the mapped
 //! outward normal `M n`, agreeing with the `normal_vectors`.
 
-use super::atomic::write_atomically;
+use crate::output::write_atomic;
 use super::{Mesh, SurfaceError};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::io::Write;
 use std::path::Path;
 use std::process::Command;
 
@@ -85,7 +84,7 @@ pub fn write_povray_mesh(mesh: &Mesh, path: &Path, up: UpAxis) -> Result<(), Sur
     let faces = list(&mesh.triangles, |s, t| {
         let _ = write!(s, "<{},{},{}>", t[0], t[2], t[1]);
     });
-    write_atomically(path, |w| {
+    write_atomic(path, |w| {
         writeln!(
             w,
             "// Free surface of the fluid (marching cubes), written by mps."
@@ -119,6 +118,7 @@ pub fn write_povray_mesh(mesh: &Mesh, path: &Path, up: UpAxis) -> Result<(), Sur
         faces.iter().try_for_each(|s| w.write_all(s.as_bytes()))?;
         writeln!(w, "\n  }}\n  inside_vector <0, 1, 0>\n}}")
     })
+    .map_err(SurfaceError::from)
 }
 
 /// Camera, lights, materials and tank of a scene. Positions are world coordinates.
@@ -311,7 +311,7 @@ pub fn write_povray_scene(
         "object {{\n  {MESH_NAME}\n  pigment {{ color rgbf <{},{},{},{}> }}\n  finish {{ ambient 0.05 diffuse 0.25 specular 0.8 roughness 0.005 reflection {{ 0.05, 0.6 fresnel on }} conserve_energy }}\n  interior {{ ior {} }}\n}}",
         c[0], c[1], c[2], settings.water_filter, settings.water_ior
     );
-    write_atomically(path, |w| w.write_all(s.as_bytes()))
+    Ok(write_atomic(path, |w| w.write_all(s.as_bytes()))?)
 }
 
 /// Renders `scene` to `png` (`width × height`) with Debian's `povray`, run in the scene's folder

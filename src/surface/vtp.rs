@@ -1,10 +1,9 @@
 //! VTK XML PolyData (`.vtp`) writer for ParaView: inline base64 binary, little endian,
 //! 64-bit headers.
 
-use super::atomic::write_atomically;
+use crate::output::write_atomic;
 use super::{Mesh, SurfaceError};
 use rayon::prelude::*;
-use std::io::Write;
 use std::path::Path;
 
 const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -73,7 +72,7 @@ pub fn write_vtp(mesh: &Mesh, path: &Path) -> Result<(), SurfaceError> {
         block(connectivity),
         block(offsets),
     );
-    write_atomically(path, |w| {
+    write_atomic(path, |w| {
         write!(
             w,
             "<?xml version=\"1.0\"?>\n\
@@ -101,4 +100,5 @@ pub fn write_vtp(mesh: &Mesh, path: &Path) -> Result<(), SurfaceError> {
             offsets
         )
     })
+    .map_err(SurfaceError::from)
 }
