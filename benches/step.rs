@@ -50,7 +50,11 @@ fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
     let mut its = 0;
     for _ in 0..steps {
         let dt = sim.stable_dt();
-        its += sim.step(&mut solver, dt).expect("a stable run").solve.iterations;
+        its += sim
+            .step(&mut solver, dt)
+            .expect("a stable run")
+            .solve
+            .iterations;
     }
     let wall = t.elapsed().as_secs_f64();
     let n = sim.particles.len();

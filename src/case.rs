@@ -472,10 +472,12 @@ impl Case {
 
     /// Parses and validates the text of a case file; `file` names it in errors.
     pub fn from_toml(text: &str, file: &Path) -> Result<Case, CaseError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| CaseError::Syntax {
-            file: file.to_path_buf(),
-            message: e.to_string().trim().replace('\n', " "),
-        })?;
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| CaseError::Syntax {
+                file: file.to_path_buf(),
+                message: e.to_string().trim().replace('\n', " "),
+            })?;
         // Unknown tables first: a misspelt `[runn]` should be called that, not a missing `[run]`.
         let mut first = Reader::new(file, "", &table);
         first.known = TOP_LEVEL.to_vec();
@@ -517,13 +519,18 @@ impl Case {
                 radii
             }
         };
-        let beta = n.f64("beta", Some(0.97), "a fraction strictly between 0 and 1", |x| {
-            x > 0.0 && x < 1.0
-        })?;
+        let beta = n.f64(
+            "beta",
+            Some(0.97),
+            "a fraction strictly between 0 and 1",
+            |x| x > 0.0 && x < 1.0,
+        )?;
         let courant = n.f64("courant", Some(0.025), "a number > 0 and ≤ 1", |x| {
             x > 0.0 && x <= 1.0
         })?;
-        let dt_max = n.f64("dt_max", Some(5e-4), "a time step in seconds, > 0", |x| x > 0.0)?;
+        let dt_max = n.f64("dt_max", Some(5e-4), "a time step in seconds, > 0", |x| {
+            x > 0.0
+        })?;
         let viscous_number = n.f64("viscous_number", Some(0.2), "a number > 0", |x| x > 0.0)?;
         let neighbour_skin = n.f64(
             "neighbour_skin",
@@ -643,10 +650,15 @@ impl Case {
         let (density, viscosity, gravity) = match ph.as_mut() {
             None => (1000.0, 1e-6, default_gravity(d)),
             Some(p) => (
-                p.f64("density", Some(1000.0), "a density in kg/m³, > 0", |x| x > 0.0)?,
-                p.f64("viscosity", Some(1e-6), "a kinematic viscosity in m²/s, ≥ 0", |x| {
-                    x >= 0.0
+                p.f64("density", Some(1000.0), "a density in kg/m³, > 0", |x| {
+                    x > 0.0
                 })?,
+                p.f64(
+                    "viscosity",
+                    Some(1e-6),
+                    "a kinematic viscosity in m²/s, ≥ 0",
+                    |x| x >= 0.0,
+                )?,
                 p.vector("gravity", Some(default_gravity(d)), d, "in m/s²", |_| true)?,
             ),
         };
@@ -736,7 +748,10 @@ impl Case {
             "case".into(),
             serde_json::json!({ "name": name, "dimension": dimension }),
         );
-        if obj.get("probes").is_some_and(|p| p.as_array().is_some_and(Vec::is_empty)) {
+        if obj
+            .get("probes")
+            .is_some_and(|p| p.as_array().is_some_and(Vec::is_empty))
+        {
             obj.remove("probes");
         }
         let t: toml::Value = serde_json::from_value(v).expect("JSON of a case is TOML");

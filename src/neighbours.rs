@@ -22,7 +22,9 @@ pub enum NeighbourError {
         index: usize,
     },
     /// The particles are spread over so many cells that the grid would not fit.
-    #[error("the particles span {cells} cells of {radius} m: a particle has flown far from the rest")]
+    #[error(
+        "the particles span {cells} cells of {radius} m: a particle has flown far from the rest"
+    )]
     TooSpread {
         /// Cells the bounding box would need.
         cells: f64,
@@ -108,8 +110,7 @@ impl NeighbourList {
                             continue;
                         };
                         for &j in grid.particles_in(c) {
-                            if j as usize != i && (positions[j as usize] - pi).norm_squared() < r2
-                            {
+                            if j as usize != i && (positions[j as usize] - pi).norm_squared() < r2 {
                                 found.push(j);
                             }
                         }
@@ -278,11 +279,9 @@ impl<const D: usize> CellGrid<D> {
 
     #[inline]
     fn linear(&self, c: &[usize; D]) -> usize {
-        let mut idx = 0;
-        for d in 0..D {
-            idx = idx * self.dims[d] + c[d];
-        }
-        idx
+        c.iter()
+            .zip(&self.dims)
+            .fold(0, |idx, (&c, &n)| idx * n + c)
     }
 
     /// The `5^D` offsets in {-2, …, 2}^D, in lexicographic order.

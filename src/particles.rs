@@ -79,7 +79,11 @@ impl<const D: usize> Particles<D> {
 
     /// Adds an owned particle at rest with zero pressure.
     pub fn push(&mut self, position: VecD<D>, kind: Kind) {
-        debug_assert_eq!(self.n_owned, self.len(), "owned particles come before the halo");
+        debug_assert_eq!(
+            self.n_owned,
+            self.len(),
+            "owned particles come before the halo"
+        );
         self.id.push(self.position.len() as u32);
         self.position.push(position);
         self.velocity.push(VecD::<D>::zeros());

@@ -115,6 +115,10 @@ pub fn assemble<const D: usize>(
     }
 }
 
+/// One row of the PPE as assembled: its entries (column, value), its right-hand side, and
+/// whether it touches a Dirichlet particle.
+type AssembledRow = (Vec<(Index, f64)>, f64, bool);
+
 /// One assembly; also says, per row, whether it touches a Dirichlet particle.
 fn assemble_once<const D: usize>(
     input: &PpeInput<D>,
@@ -140,7 +144,7 @@ fn assemble_once<const D: usize>(
     let diag_extra = rho_dt2 * m.ppe.compressibility;
     let n0 = m.number_density.n0;
 
-    let rows: Vec<(Vec<(Index, f64)>, f64, bool)> = particle
+    let rows: Vec<AssembledRow> = particle
         .par_iter()
         .map(|&i| {
             let i = i as usize;
@@ -228,11 +232,9 @@ fn unanchored_rows(a: &CsrMatrix, anchored: &[bool]) -> Vec<usize> {
         }
     }
     let mut root_anchored = vec![false; n];
-    for r in 0..n {
-        if anchored[r] {
-            let root = find(&mut parent, r);
-            root_anchored[root] = true;
-        }
+    for (r, _) in anchored.iter().enumerate().filter(|(_, &a)| a) {
+        let root = find(&mut parent, r);
+        root_anchored[root] = true;
     }
     (0..n)
         .filter(|&r| !root_anchored[find(&mut parent, r)])

@@ -8,9 +8,7 @@
 
 use crate::case::Case;
 use crate::geometry;
-use crate::output::{
-    self, vtu_name, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE,
-};
+use crate::output::{self, vtu_name, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE};
 use crate::particles::{Kind, VecD};
 use crate::pressure::PressureSolver;
 use crate::snapshot;
@@ -64,12 +62,11 @@ impl Probes {
                 Kind::Wall
             };
             let point = VecD::<D>::from_column_slice(&p.position);
-            let i = geometry::nearest(&sim.particles, &point, kind).ok_or_else(|| {
-                RunError::Probe {
+            let i =
+                geometry::nearest(&sim.particles, &point, kind).ok_or_else(|| RunError::Probe {
                     name: p.name.clone(),
                     kind: p.kind.clone(),
-                }
-            })?;
+                })?;
             names.push(p.name.clone());
             index.push(i);
         }
@@ -161,7 +158,13 @@ impl Recorder {
     }
 
     fn scales(case: &Case) -> (f64, f64) {
-        let g: f64 = case.physics.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let g: f64 = case
+            .physics
+            .gravity
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
         let a = case.geometry.fluid[0];
         (a, (2.0 * g / a).sqrt())
     }

@@ -68,7 +68,9 @@ pub enum StepError {
         id: u32,
     },
     /// A fluid particle went through a wall or flew off.
-    #[error("step {step}, t = {time:.6} s: fluid particle {id} escaped the tank, at {position:?} m")]
+    #[error(
+        "step {step}, t = {time:.6} s: fluid particle {id} escaped the tank, at {position:?} m"
+    )]
     Escaped {
         /// Step number.
         step: u64,
@@ -163,8 +165,7 @@ impl<const D: usize> Simulation<D> {
     /// Recomputes the number density and free surface at the current positions (for output).
     pub fn refresh_density(&mut self) {
         let p = &self.particles;
-        if let Ok(nb) = NeighbourList::build(&p.position, p.n_owned, self.model.number_density.re)
-        {
+        if let Ok(nb) = NeighbourList::build(&p.position, p.n_owned, self.model.number_density.re) {
             self.number_density =
                 number_densities(&p.position, p.n_owned, &nb, &self.model.number_density);
             self.free_surface = free_surface(
@@ -220,13 +221,14 @@ impl<const D: usize> Simulation<D> {
         // dummy particles none: no operator is evaluated at them.
         let (neighbours, near) = t
             .time(Phase::NeighbourSearch, || {
-                let long = NeighbourList::build_for(&p.position, p.n_owned, m.search_radius, |i| {
-                    match p.kind[i] {
+                let long =
+                    NeighbourList::build_for(&p.position, p.n_owned, m.search_radius, |i| match p
+                        .kind[i]
+                    {
                         Kind::Fluid => m.search_radius,
                         Kind::Wall => m.pressure_search_radius,
                         Kind::Dummy => 0.0,
-                    }
-                })?;
+                    })?;
                 let short = long.within(&p.position, m.pressure_search_radius);
                 Ok((long, short))
             })
@@ -294,9 +296,7 @@ impl<const D: usize> Simulation<D> {
 
         // 5. Pressure gradient (Eq. 5 with p̂_i = min_j p_j) corrects u* and r*.
         t.time(Phase::Correction, || {
-            correct(
-                &p.kind, p.n_owned, &pressure, &near, m, dt, &mut u, &mut r,
-            )
+            correct(&p.kind, p.n_owned, &pressure, &near, m, dt, &mut u, &mut r)
         });
 
         self.check(&u, &r, &pressure, step, time)?;

@@ -46,7 +46,10 @@ fn refused(name: &str, text: &str) -> String {
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
     assert!(!out.exists(), "{name}: an output folder was written");
-    assert!(stderr.contains("bad.toml"), "{name}: no file named: {stderr}");
+    assert!(
+        stderr.contains("bad.toml"),
+        "{name}: no file named: {stderr}"
+    );
     stderr
 }
 
@@ -86,7 +89,10 @@ fn a_missing_key_is_named() {
 #[test]
 fn a_wrong_type_is_named_with_its_value() {
     let e = refused("type", &with("l0 = 0.01", "l0 = \"small\""));
-    assert!(e.contains("numerics.l0") && e.contains("\"small\"") && e.contains("a number"), "{e}");
+    assert!(
+        e.contains("numerics.l0") && e.contains("\"small\"") && e.contains("a number"),
+        "{e}"
+    );
     let e = refused("type-dim", &with("dimension = 2", "dimension = 2.5"));
     assert!(e.contains("case.dimension") && e.contains("2.5"), "{e}");
 }
@@ -96,11 +102,41 @@ fn values_out_of_range_are_refused_with_what_is_allowed() {
     let cases = [
         ("l0", "l0 = 0.01", "l0 = -0.01", "numerics.l0", "> 0"),
         ("l0-zero", "l0 = 0.01", "l0 = 0", "numerics.l0", "> 0"),
-        ("radius", "laplacian = 2.0", "laplacian = 0.5", "numerics.radius.laplacian", "at least 1.0"),
-        ("beta", "courant = 0.1", "courant = 0.1\nbeta = 1.2", "numerics.beta", "between 0 and 1"),
-        ("beta-zero", "courant = 0.1", "courant = 0.1\nbeta = 0", "numerics.beta", "between 0 and 1"),
-        ("courant", "courant = 0.1", "courant = 0", "numerics.courant", "> 0"),
-        ("outside", "fluid = [0.1, 0.2]", "fluid = [0.5, 0.2]", "geometry.fluid", "inside the tank"),
+        (
+            "radius",
+            "laplacian = 2.0",
+            "laplacian = 0.5",
+            "numerics.radius.laplacian",
+            "at least 1.0",
+        ),
+        (
+            "beta",
+            "courant = 0.1",
+            "courant = 0.1\nbeta = 1.2",
+            "numerics.beta",
+            "between 0 and 1",
+        ),
+        (
+            "beta-zero",
+            "courant = 0.1",
+            "courant = 0.1\nbeta = 0",
+            "numerics.beta",
+            "between 0 and 1",
+        ),
+        (
+            "courant",
+            "courant = 0.1",
+            "courant = 0",
+            "numerics.courant",
+            "> 0",
+        ),
+        (
+            "outside",
+            "fluid = [0.1, 0.2]",
+            "fluid = [0.5, 0.2]",
+            "geometry.fluid",
+            "inside the tank",
+        ),
         (
             "overlap",
             "fluid = [0.1, 0.2]",

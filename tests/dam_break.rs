@@ -98,7 +98,12 @@ fn assert_none_lost(dir: &Path, tank: &[f64], l0: f64) {
                 && p[0] < tank[0] + 0.5 * l0
                 && p[1] > -0.5 * l0
                 && (tank.len() < 3 || (p[2] > -0.5 * l0 && p[2] < tank[2] + 0.5 * l0));
-            assert!(inside, "{}: t = {}: fluid particle at {p:?}", dir.display(), e.time);
+            assert!(
+                inside,
+                "{}: t = {}: fluid particle at {p:?}",
+                dir.display(),
+                e.time
+            );
             assert!(p.iter().all(|c| c.is_finite()));
         }
         assert!(f.pressure.iter().all(|p| p.is_finite()));

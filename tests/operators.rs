@@ -44,13 +44,20 @@ fn check_exact<const D: usize>() {
 
             // n0 is the centre's number density.
             let n = number_density(c, &pts, nb.of(c), &k);
-            assert!((n - k.n0).abs() <= 1e-12 * k.n0, "{ctx}: n {n} vs n0 {}", k.n0);
+            assert!(
+                (n - k.n0).abs() <= 1e-12 * k.n0,
+                "{ctx}: n {n} vs n0 {}",
+                k.n0
+            );
 
             // Gradient of a linear field a·r + b is a.
             let a = VecD::<D>::from_fn(|d, _| 1.5 - 0.7 * d as f64);
             let phi: Vec<f64> = pts.iter().map(|p| a.dot(p) + 3.0).collect();
             let g = gradient(c, phi[c], &pts, &phi, nb.of(c), &k, all);
-            assert!((g - a).norm() <= 1e-10 * a.norm(), "{ctx}: gradient {g:?} vs {a:?}");
+            assert!(
+                (g - a).norm() <= 1e-10 * a.norm(),
+                "{ctx}: gradient {g:?} vs {a:?}"
+            );
 
             // Laplacian of |r − r_c|² is 2d.
             let psi: Vec<f64> = pts.iter().map(|p| (p - pts[c]).norm_squared()).collect();

@@ -4,8 +4,8 @@ use std::process::ExitCode;
 
 use mps::case::Case;
 use mps::model::Model;
-use mps::petsc::Petsc;
 use mps::particles::Kind;
+use mps::petsc::Petsc;
 use mps::step::Simulation;
 
 use super::case_args::{CaseArgs, BAD_CASE};

@@ -98,7 +98,13 @@ fn frames(args: &FrameArgs) -> anyhow::Result<(Case, Vec<(usize, PvdEntry)>)> {
         (0..entries.len()).collect()
     };
     chosen.dedup();
-    Ok((case, chosen.into_iter().map(|i| (i, entries[i].clone())).collect()))
+    Ok((
+        case,
+        chosen
+            .into_iter()
+            .map(|i| (i, entries[i].clone()))
+            .collect(),
+    ))
 }
 
 fn surface_dir(run: &Path) -> PathBuf {

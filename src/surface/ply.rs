@@ -1,7 +1,7 @@
 //! Stanford PLY writer (binary little endian), for Blender and MeshLab.
 
-use crate::output::write_atomic;
 use super::{Mesh, SurfaceError};
+use crate::output::write_atomic;
 use std::path::Path;
 
 /// Writes `mesh` as binary little-endian PLY: `float x y z nx ny nz` per vertex, `uchar`-counted

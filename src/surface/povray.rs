@@ -8,8 +8,8 @@
 //! written as `(a, c, b)`: POV's face normal `(c' − a') × (b' − a')` then equals the mapped
 //! outward normal `M n`, agreeing with the `normal_vectors`.
 
-use crate::output::write_atomic;
 use super::{Mesh, SurfaceError};
+use crate::output::write_atomic;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -1,8 +1,8 @@
 //! VTK XML PolyData (`.vtp`) writer for ParaView: inline base64 binary, little endian,
 //! 64-bit headers.
 
-use crate::output::write_atomic;
 use super::{Mesh, SurfaceError};
+use crate::output::write_atomic;
 use rayon::prelude::*;
 use std::path::Path;
 
