@@ -62,6 +62,15 @@ pub struct RunArgs {
 }
 
 pub fn run(petsc: &Petsc, args: &RunArgs, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
+    if petsc.size() > 1 {
+        // Each stage is written for owned + halo particles, but the slab decomposition and the
+        // halo exchange are not there yet: refuse rather than solve the same system n times.
+        anyhow::bail!(
+            "mps run runs on one process for now ({} MPI ranks given): the particle \
+             decomposition over ranks is not implemented yet (mpirun works for mps poisson)",
+            petsc.size()
+        );
+    }
     let (case, dir, resume) = match resolve(args) {
         Ok(x) => x,
         Err(e) => {
