@@ -213,8 +213,11 @@ pub struct Probe {
 pub struct RunControl {
     /// End time, s.
     pub end_time: f64,
-    /// Interval of the particle output (VTK) and of `front.csv`, s.
+    /// Interval of the particle output (VTK), s.
     pub output_interval: f64,
+    /// Whether each particle file also gets its free-surface mesh and POV-Ray scene (in
+    /// `surface/`, as `mps surface` writes them).
+    pub surface: bool,
 }
 
 /// A whole case, every default filled in.
@@ -676,6 +679,7 @@ impl Case {
             "a time in seconds, > 0",
             |x| x > 0.0,
         )?;
+        let surface = r.bool("surface", false)?;
         r.finish()?;
 
         let mut probes = Vec::new();
@@ -731,6 +735,7 @@ impl Case {
             run: RunControl {
                 end_time,
                 output_interval,
+                surface,
             },
             probes,
             file: file.to_path_buf(),

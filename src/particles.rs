@@ -102,6 +102,18 @@ impl<const D: usize> Particles<D> {
         self.position.is_empty()
     }
 
+    /// Keeps the owned particles for which `keep(index)` holds, in order (a halo is dropped: it
+    /// is rebuilt from the owners).
+    pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        let idx: Vec<usize> = (0..self.n_owned).filter(|&i| keep(i)).collect();
+        self.position = idx.iter().map(|&i| self.position[i]).collect();
+        self.velocity = idx.iter().map(|&i| self.velocity[i]).collect();
+        self.pressure = idx.iter().map(|&i| self.pressure[i]).collect();
+        self.kind = idx.iter().map(|&i| self.kind[i]).collect();
+        self.id = idx.iter().map(|&i| self.id[i]).collect();
+        self.n_owned = idx.len();
+    }
+
     /// Number of particles of a kind (owned only).
     pub fn count(&self, kind: Kind) -> usize {
         self.kind[..self.n_owned]

@@ -13,6 +13,7 @@ use crate::particles::{Kind, VecD};
 use crate::pressure::PressureSolver;
 use crate::snapshot;
 use crate::step::{Simulation, StepError, StepReport};
+use crate::surface::{self, FrameSurface};
 use crate::timer::{Phase, Timers};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,6 +31,9 @@ pub enum RunError {
     /// A step failed; the simulation holds the last good state.
     #[error(transparent)]
     Step(#[from] StepError),
+    /// The free surface of a frame could not be made or written.
+    #[error(transparent)]
+    Surface(#[from] crate::surface::SurfaceError),
     /// A probe names a kind of particle the case does not have.
     #[error("probe `{name}`: the case has no {kind} particle")]
     Probe {
@@ -47,6 +51,8 @@ pub struct Probes {
     pub names: Vec<String>,
     /// Particle index of each probe.
     pub index: Vec<usize>,
+    /// Id of each probe's particle (indices shift when spilled fluid particles leave).
+    pub id: Vec<u32>,
 }
 
 impl Probes {
@@ -55,6 +61,7 @@ impl Probes {
     pub fn resolve<const D: usize>(case: &Case, sim: &Simulation<D>) -> Result<Probes, RunError> {
         let mut names = Vec::new();
         let mut index = Vec::new();
+        let mut id = Vec::new();
         for p in &case.probes {
             let kind = if p.kind == "fluid" {
                 Kind::Fluid
@@ -69,8 +76,9 @@ impl Probes {
                 })?;
             names.push(p.name.clone());
             index.push(i);
+            id.push(sim.particles.id[i]);
         }
-        Ok(Probes { names, index })
+        Ok(Probes { names, index, id })
     }
 }
 
@@ -139,7 +147,8 @@ pub struct Recorder {
     probes: CsvHistory,
     front: CsvHistory,
     pvd: Pvd,
-    probe_index: Vec<usize>,
+    /// (id, last known index) of each probe's particle.
+    probe: Vec<(u32, usize)>,
     a: f64,
     t_scale: f64,
     /// Particle files written (the next file's index).
@@ -148,6 +157,8 @@ pub struct Recorder {
     pub next_output_time: f64,
     next_checkpoint_time: f64,
     last_checkpoint_wall: Instant,
+    /// The case, when it asks for a surface mesh with every frame.
+    surface_case: Option<Case>,
 }
 
 impl Recorder {
@@ -183,13 +194,19 @@ impl Recorder {
             probes: CsvHistory::create(&d.join("probes.csv"), &Self::probe_header(probes))?,
             front: CsvHistory::create(&d.join("front.csv"), &FRONT_HEADER)?,
             pvd: Pvd::new(&d.join(PVD_FILE)),
-            probe_index: probes.index.clone(),
+            probe: probes
+                .id
+                .iter()
+                .copied()
+                .zip(probes.index.iter().copied())
+                .collect(),
             a,
             t_scale,
             output_counter: 0,
             next_output_time: sim.time,
             next_checkpoint_time: sim.time + plan.checkpoint_interval,
             last_checkpoint_wall: Instant::now(),
+            surface_case: case.run.surface.then(|| case.clone()),
             plan,
         };
         r.frame_if_due(sim)?;
@@ -219,13 +236,19 @@ impl Recorder {
             probes: reopen("probes.csv", &Self::probe_header(probes))?,
             front: reopen("front.csv", &FRONT_HEADER)?,
             pvd,
-            probe_index: probes.index.clone(),
+            probe: probes
+                .id
+                .iter()
+                .copied()
+                .zip(probes.index.iter().copied())
+                .collect(),
             a,
             t_scale,
             output_counter: checkpoint.output_counter,
             next_output_time: checkpoint.next_output_time,
             next_checkpoint_time: checkpoint.time + plan.checkpoint_interval,
             last_checkpoint_wall: Instant::now(),
+            surface_case: case.run.surface.then(|| case.clone()),
             plan,
         })
     }
@@ -249,7 +272,14 @@ impl Recorder {
             r.collisions.into(),
         ])?;
         let mut row = vec![sim.time];
-        row.extend(self.probe_index.iter().map(|&i| sim.particles.pressure[i]));
+        let p = &sim.particles;
+        for (id, index) in &mut self.probe {
+            if p.id.get(*index) != Some(id) {
+                // Spilled particles left: find the probe's particle again by its id.
+                *index = p.id.iter().position(|x| x == id).expect("walls stay");
+            }
+            row.push(p.pressure[*index]);
+        }
         self.probes.row_f64(&row)?;
         let x = front(sim);
         self.front
@@ -281,10 +311,15 @@ impl Recorder {
             return Ok(());
         }
         let name = vtu_name(self.output_counter);
-        output::write_vtu(
-            &self.plan.dir.join(&name),
-            &snapshot::frame(sim, self.plan.boundary),
-        )?;
+        let frame = snapshot::frame(sim, self.plan.boundary);
+        output::write_vtu(&self.plan.dir.join(&name), &frame)?;
+        if let Some(case) = &self.surface_case {
+            // The case asks for the free surface with every frame, as `mps surface` makes it.
+            let dir = self.plan.dir.join("surface");
+            std::fs::create_dir_all(&dir).map_err(|e| OutputError::io("create", &dir, e))?;
+            let index = self.output_counter as usize;
+            surface::write_frame_surface(case, &frame, &FrameSurface::default(), &dir, index)?;
+        }
         self.pvd.push(sim.time, &name)?;
         self.output_counter += 1;
         Ok(())

@@ -100,14 +100,44 @@ pub struct StepReport {
     pub collisions: usize,
     /// Particles the cluster guard set to p = 0.
     pub guarded: usize,
+    /// Ids of the fluid particles that spilled over a wall of the open tank this step (they
+    /// leave the simulation).
+    pub spilled: Vec<u32>,
 }
 
-/// The box a fluid particle must stay in: through the wall particles is out, and so is flying
-/// far above the open top.
+/// Where a fluid particle may be. Below the tops of the walls it must stay within the wall
+/// particles (through them is a failure); above them it may fly, and once it has passed over a
+/// wall (outside the tank's footprint, above the walls) it has spilled out of the open tank and
+/// leaves the simulation.
 #[derive(Debug, Clone)]
 struct Bounds<const D: usize> {
     lo: VecD<D>,
     hi: VecD<D>,
+    /// Height of the walls' tops, m.
+    top: f64,
+    /// Height above which a particle is taken to have flown off (a runaway), m.
+    ceiling: f64,
+}
+
+/// What the bounds say of a fluid particle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Whereabouts {
+    Inside,
+    Spilled,
+    Escaped,
+}
+
+impl<const D: usize> Bounds<D> {
+    fn locate(&self, r: &VecD<D>) -> Whereabouts {
+        let beside = (0..D).any(|d| d != 1 && (r[d] < self.lo[d] || r[d] > self.hi[d]));
+        if r[1] < self.lo[1] || r[1] > self.ceiling || (beside && r[1] <= self.top) {
+            Whereabouts::Escaped
+        } else if beside {
+            Whereabouts::Spilled
+        } else {
+            Whereabouts::Inside
+        }
+    }
 }
 
 /// A running simulation: the particles, the time, and what the last step left.
@@ -142,11 +172,11 @@ impl<const D: usize> Simulation<D> {
         let model = Model::<D>::new(case);
         let margin = case.geometry.wall_layers as f64 * case.numerics.l0;
         let tank = VecD::<D>::from_column_slice(&case.geometry.tank);
-        let mut hi = tank.add_scalar(margin);
-        hi[1] = 3.0 * tank[1];
         let bounds = Bounds {
             lo: VecD::<D>::repeat(-margin),
-            hi,
+            hi: tank.add_scalar(margin),
+            top: tank[1],
+            ceiling: 10.0 * tank[1],
         };
         let mut sim = Simulation {
             model,
@@ -310,6 +340,7 @@ impl<const D: usize> Simulation<D> {
             collisions,
             guarded: ppe.guarded,
             solve,
+            spilled: Vec::new(),
         };
         self.particles.velocity = u;
         self.particles.position = r;
@@ -318,10 +349,42 @@ impl<const D: usize> Simulation<D> {
         self.free_surface = surface;
         self.time += dt;
         self.step += 1;
+        let spilled = self.remove_spilled();
         Ok(StepReport {
             u_max: timestep::max_fluid_speed(&self.particles),
+            n_fluid: self.particles.count(Kind::Fluid),
+            spilled,
             ..report
         })
+    }
+
+    /// Removes the fluid particles that have passed over a wall, returning their ids.
+    fn remove_spilled(&mut self) -> Vec<u32> {
+        let p = &self.particles;
+        let gone: Vec<bool> = (0..p.n_owned)
+            .map(|i| {
+                p.kind[i] == Kind::Fluid
+                    && self.bounds.locate(&p.position[i]) == Whereabouts::Spilled
+            })
+            .collect();
+        let ids: Vec<u32> = (0..p.n_owned)
+            .filter(|&i| gone[i])
+            .map(|i| p.id[i])
+            .collect();
+        if !ids.is_empty() {
+            self.particles.retain(|i| !gone[i]);
+            fn keep<T: Copy>(v: &mut Vec<T>, gone: &[bool]) {
+                *v = v
+                    .iter()
+                    .zip(gone)
+                    .filter(|(_, &g)| !g)
+                    .map(|(&x, _)| x)
+                    .collect();
+            }
+            keep(&mut self.number_density, &gone);
+            keep(&mut self.free_surface, &gone);
+        }
+        ids
     }
 
     fn check(
@@ -352,8 +415,7 @@ impl<const D: usize> Simulation<D> {
             if r[i].iter().any(|c| !c.is_finite()) {
                 return Err(bad("position", i));
             }
-            let b = &self.bounds;
-            if (0..D).any(|d| r[i][d] < b.lo[d] || r[i][d] > b.hi[d]) {
+            if self.bounds.locate(&r[i]) == Whereabouts::Escaped {
                 return Err(StepError::Escaped {
                     step,
                     time,
@@ -363,5 +425,32 @@ impl<const D: usize> Simulation<D> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector2;
+
+    #[test]
+    fn over_the_top_is_a_spill_and_through_a_wall_is_an_escape() {
+        let b = Bounds::<2> {
+            lo: Vector2::new(-0.02, -0.02),
+            hi: Vector2::new(1.02, 0.52),
+            top: 0.5,
+            ceiling: 5.0,
+        };
+        assert_eq!(b.locate(&Vector2::new(0.5, 0.1)), Whereabouts::Inside);
+        // Flying above the walls, still over the tank: inside.
+        assert_eq!(b.locate(&Vector2::new(0.5, 0.9)), Whereabouts::Inside);
+        // Past the downstream wall above its top: spilled.
+        assert_eq!(b.locate(&Vector2::new(1.1, 0.6)), Whereabouts::Spilled);
+        // Past it below its top: through the wall.
+        assert_eq!(b.locate(&Vector2::new(1.1, 0.3)), Whereabouts::Escaped);
+        assert_eq!(b.locate(&Vector2::new(-0.1, 0.3)), Whereabouts::Escaped);
+        // Through the floor, or off to the sky.
+        assert_eq!(b.locate(&Vector2::new(0.5, -0.1)), Whereabouts::Escaped);
+        assert_eq!(b.locate(&Vector2::new(0.5, 6.0)), Whereabouts::Escaped);
     }
 }

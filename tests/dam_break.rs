@@ -82,9 +82,11 @@ fn assert_all_converged(dir: &Path) {
     }
 }
 
-/// No fluid particle went through a wall or the floor, in any particle file: x within the
-/// tank's inner faces (and z in 3D), y above the floor, to half a spacing (a particle's centre
-/// sits l0/2 from a face when it touches it, and the wall particles push back from there).
+/// No fluid particle went through a wall or the floor, in any particle file: below the walls'
+/// tops, x within the tank's inner faces (and z in 3D), and y above the floor, to half a spacing
+/// (a particle's centre sits l0/2 from a face when it touches it, and the wall particles push
+/// back from there). Above the tops the tank is open: a particle that flies over a wall spills
+/// out and leaves the run, which is not a loss through a wall.
 fn assert_none_lost(dir: &Path, tank: &[f64], l0: f64) {
     let pvd = Pvd::read(&dir.join("particles.pvd")).unwrap();
     assert!(pvd.entries().len() > 10);
@@ -94,10 +96,10 @@ fn assert_none_lost(dir: &Path, tank: &[f64], l0: f64) {
             if t != FLUID {
                 continue;
             }
-            let inside = p[0] > -0.5 * l0
+            let within = p[0] > -0.5 * l0
                 && p[0] < tank[0] + 0.5 * l0
-                && p[1] > -0.5 * l0
                 && (tank.len() < 3 || (p[2] > -0.5 * l0 && p[2] < tank[2] + 0.5 * l0));
+            let inside = p[1] > -0.5 * l0 && (within || p[1] > tank[1]);
             assert!(
                 inside,
                 "{}: t = {}: fluid particle at {p:?}",

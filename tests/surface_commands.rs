@@ -37,7 +37,12 @@ fn short_run(name: &str) -> PathBuf {
 /// Width and height from a PNG's IHDR chunk.
 fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
     let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
     (be(16), be(20))
 }
@@ -63,7 +68,10 @@ fn a_short_dam_break_is_meshed_and_rendered() {
         .expect("a volume in the output");
     let l0: f64 = 0.012;
     let expected = 1458.0 * l0.powi(3) * 8.0;
-    assert!((volume / expected - 1.0).abs() < 0.05, "{volume} vs {expected}");
+    assert!(
+        (volume / expected - 1.0).abs() < 0.05,
+        "{volume} vs {expected}"
+    );
 
     if Command::new("povray").arg("--version").output().is_err() {
         println!("skipped: povray is not installed");
@@ -132,4 +140,35 @@ fn a_frame_without_fluid_is_refused() {
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("no fluid particles"), "{e}");
+}
+
+#[test]
+fn a_run_can_write_its_surfaces_as_it_goes() {
+    let d = dir("as-it-goes");
+    std::fs::create_dir_all(&d).unwrap();
+    let text = std::fs::read_to_string("cases/dam_break_paper.toml").unwrap();
+    let text = text.replacen(
+        "output_interval = 0.01",
+        "output_interval = 0.01\nsurface = true",
+        1,
+    );
+    let case = d.join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = d.join("out");
+    let o = mps(&[
+        "run",
+        case.to_str().unwrap(),
+        "--end-time",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for k in 0..2 {
+        for ext in ["inc", "pov", "ply", "vtp"] {
+            let f = out.join("surface").join(format!("surface_{k:05}.{ext}"));
+            assert!(f.exists(), "{}", f.display());
+        }
+    }
 }

@@ -9,10 +9,7 @@ use clap::Args;
 use mps::case::Case;
 use mps::output::{read_vtu, Pvd, PvdEntry, FLUID, PVD_FILE};
 use mps::petsc::Petsc;
-use mps::surface::{
-    reconstruct, render_povray, write_ply, write_povray_mesh, write_povray_scene, write_vtp,
-    SceneSettings, SurfaceParams, UpAxis,
-};
+use mps::surface::{render_povray, surface_stem, write_frame_surface, FrameSurface};
 
 /// Which frames of a run.
 #[derive(Debug, Args)]
@@ -111,59 +108,30 @@ fn surface_dir(run: &Path) -> PathBuf {
     run.join("surface")
 }
 
-fn stem(index: usize) -> String {
-    format!("surface_{index:05}")
-}
-
-/// The tank's inner box, for the scene (z over the slab in 2D).
-fn tank_box(case: &Case, slab: f64) -> ([f64; 3], [f64; 3]) {
-    let t = &case.geometry.tank;
-    if case.dimension == 2 {
-        ([0.0, 0.0, -0.5 * slab], [t[0], t[1], 0.5 * slab])
-    } else {
-        ([0.0; 3], [t[0], t[1], t[2]])
-    }
-}
-
 pub fn surface(petsc: &Petsc, args: &SurfaceArgs) -> anyhow::Result<ExitCode> {
     let (case, chosen) = frames(&args.frames)?;
-    let l0 = case.numerics.l0;
-    let slab = args.slab * l0;
-    let mut params = SurfaceParams::for_l0(l0);
-    params.spacing = args.spacing * l0;
-    params.kernel_radius = args.kernel_radius * l0;
-    if case.dimension == 2 {
-        params = params.with_slab(slab);
-    }
+    let opts = FrameSurface {
+        spacing: args.spacing,
+        kernel_radius: args.kernel_radius,
+        slab: args.slab,
+        width: args.width,
+        height: args.height,
+    };
     let out = surface_dir(&args.frames.dir);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let (lo, hi) = tank_box(&case, slab);
     let mut text = String::new();
     for (index, entry) in chosen {
         let path = args.frames.dir.join(&entry.file);
         let frame = read_vtu(&path)?;
-        let fluid: Vec<[f64; 3]> = frame
-            .positions
-            .iter()
-            .zip(&frame.particle_type)
-            .filter(|(_, &t)| t == FLUID)
-            .map(|(p, _)| *p)
-            .collect();
-        if fluid.is_empty() {
+        if !frame.particle_type.contains(&FLUID) {
             bail!("{}: the frame has no fluid particles", path.display());
         }
-        let mesh = reconstruct(&fluid, &params)
+        let mesh = write_frame_surface(&case, &frame, &opts, &out, index)
             .with_context(|| format!("the surface of {}", path.display()))?;
-        let s = stem(index);
-        write_povray_mesh(&mesh, &out.join(format!("{s}.inc")), UpAxis::Y)?;
-        let scene = SceneSettings::for_tank(lo, hi, UpAxis::Y, args.width, args.height);
-        write_povray_scene(&out.join(format!("{s}.pov")), &format!("{s}.inc"), &scene)?;
-        write_ply(&mesh, &out.join(format!("{s}.ply")))?;
-        write_vtp(&mesh, &out.join(format!("{s}.vtp")))?;
         text += &format!(
-            "{s}: t = {:.4} s, {} fluid particles, {} triangles, volume {:.4e} m³\n",
+            "{}: t = {:.4} s, {} triangles, volume {:.4e} m³\n",
+            surface_stem(index),
             entry.time,
-            fluid.len(),
             mesh.triangles.len(),
             mesh.volume()
         );
@@ -178,7 +146,7 @@ pub fn render(petsc: &Petsc, args: &RenderArgs) -> anyhow::Result<ExitCode> {
     let out = surface_dir(&args.frames.dir);
     let mut text = String::new();
     for (index, entry) in chosen {
-        let s = stem(index);
+        let s = surface_stem(index);
         let scene = out.join(format!("{s}.pov"));
         if !scene.exists() {
             bail!(

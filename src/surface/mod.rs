@@ -22,6 +22,7 @@
 
 mod error;
 pub mod field;
+pub mod frames;
 pub mod grid;
 pub mod marching_cubes;
 pub mod mesh;
@@ -32,6 +33,7 @@ pub mod vtp;
 
 pub use error::SurfaceError;
 pub use field::colour_field;
+pub use frames::{surface_stem, write_frame_surface, FrameSurface};
 pub use grid::SparseGrid;
 pub use marching_cubes::marching_cubes;
 pub use mesh::{EdgeReport, Mesh};
