@@ -8,9 +8,7 @@
 
 use crate::case::Case;
 use crate::geometry;
-use crate::output::{
-    self, vtu_name, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE,
-};
+use crate::output::{self, vtu_name, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE};
 use crate::particles::{Kind, VecD};
 use crate::pressure::PressureSolver;
 use crate::snapshot;
@@ -64,12 +62,11 @@ impl Probes {
                 Kind::Wall
             };
             let point = VecD::<D>::from_column_slice(&p.position);
-            let i = geometry::nearest(&sim.particles, &point, kind).ok_or_else(|| {
-                RunError::Probe {
+            let i =
+                geometry::nearest(&sim.particles, &point, kind).ok_or_else(|| RunError::Probe {
                     name: p.name.clone(),
                     kind: p.kind.clone(),
-                }
-            })?;
+                })?;
             names.push(p.name.clone());
             index.push(i);
         }
@@ -85,6 +82,50 @@ pub fn front<const D: usize>(sim: &Simulation<D>) -> f64 {
         .filter(|&i| p.kind[i] == Kind::Fluid)
         .map(|i| p.position[i][0])
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Round-off tolerance of the output-time grid, as a fraction of the output interval: a time this
+/// close to a grid point is at it. Steps are never shorter than half a stable step, which is many
+/// orders of magnitude longer.
+const GRID_TOLERANCE: f64 = 1e-9;
+
+/// The first output time k·Δt_out (k = 0, 1, …) after `time`.
+///
+/// Output times are computed as products, never as running sums, so that every run of a case
+/// (stopped and resumed or not) meets the same grid to the last bit.
+///
+/// ```
+/// use mps::run::next_output_time;
+/// assert_eq!(next_output_time(0.0, 0.01), 0.01);
+/// assert_eq!(next_output_time(0.1, 0.01), 11.0 * 0.01);
+/// assert_eq!(next_output_time(0.10001, 0.01), 11.0 * 0.01);
+/// ```
+pub fn next_output_time(time: f64, interval: f64) -> f64 {
+    let mut k = (time / interval).floor().max(0.0);
+    while k * interval <= time + GRID_TOLERANCE * interval {
+        k += 1.0;
+    }
+    k * interval
+}
+
+/// Where a run to `end_time` stops: the end time, or the output time it names to round-off.
+///
+/// A run steps onto every output time exactly (see [`run_to`]); an end time that is an output
+/// time must be met by the same bits, so that a run stopped there and resumed takes the same
+/// steps as one that went on (`3.0 * 0.1` is not `0.3`).
+///
+/// ```
+/// use mps::run::stop_time;
+/// assert_eq!(stop_time(0.3, 0.1), 3.0 * 0.1);
+/// assert_eq!(stop_time(0.25, 0.1), 0.25);
+/// ```
+pub fn stop_time(end_time: f64, interval: f64) -> f64 {
+    let grid = (end_time / interval).round() * interval;
+    if (grid - end_time).abs() <= GRID_TOLERANCE * interval {
+        grid
+    } else {
+        end_time
+    }
 }
 
 /// What a finished (or stopped) run reports.
@@ -161,7 +202,13 @@ impl Recorder {
     }
 
     fn scales(case: &Case) -> (f64, f64) {
-        let g: f64 = case.physics.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let g: f64 = case
+            .physics
+            .gravity
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
         let a = case.geometry.fluid[0];
         (a, (2.0 * g / a).sqrt())
     }
@@ -256,14 +303,22 @@ impl Recorder {
 
     /// Writes a particle file when the simulation has reached the next output time.
     fn frame_if_due<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
-        // A hair of tolerance, so that an output time hit to round-off is not put off a step.
-        if sim.time + 1e-12 < self.next_output_time {
+        let interval = self.plan.output_interval;
+        if sim.time + GRID_TOLERANCE * interval < self.next_output_time {
             return Ok(());
         }
+        self.frame_at_output_time(sim, sim.time)
+    }
+
+    /// Writes the particle file of the output time `at` (which the simulation has reached) and
+    /// moves on to the next output time.
+    fn frame_at_output_time<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        at: f64,
+    ) -> Result<(), RunError> {
         self.write_frame(sim)?;
-        while self.next_output_time <= sim.time + 1e-12 {
-            self.next_output_time += self.plan.output_interval;
-        }
+        self.next_output_time = next_output_time(at.max(sim.time), self.plan.output_interval);
         Ok(())
     }
 
@@ -317,6 +372,12 @@ impl Recorder {
 
 /// Steps `sim` to `end_time`, recording each step and calling `on_step` after it.
 ///
+/// The steps land exactly on every output time k·Δt_out (the step before one is shortened, see
+/// [`Simulation::dt_towards`]) and on the end time ([`stop_time`]). So the particle files are at
+/// the output times, and the steps depend only on the state and the output grid, not on where
+/// a run was stopped: a run stopped at an output time or at a checkpoint and resumed takes the
+/// very steps of one that was never stopped.
+///
 /// When `stop` is raised (by a signal handler), the step under way finishes, the current
 /// particles and a checkpoint are written, and the run returns with `interrupted` set. A failed
 /// step leaves the simulation at the last good state; that state is written (particles and a
@@ -334,13 +395,21 @@ pub fn run_to<const D: usize>(
     let timers_before = sim.timers.clone();
     let mut summary = RunSummary::default();
     let mut iterations = 0usize;
+    let stop_at = stop_time(end_time, rec.plan.output_interval);
     let result = loop {
         if stop.load(Ordering::SeqCst) {
             summary.interrupted = true;
             break Ok(());
         }
-        let Some(dt) = sim.dt_towards(end_time) else {
-            break Ok(());
+        let target = rec.next_output_time.min(stop_at);
+        let Some(dt) = sim.dt_towards(target) else {
+            if target >= stop_at {
+                break Ok(());
+            }
+            // At an output time by the step's tolerance but not by the grid's (a Δt so long
+            // that 1e-9 of it exceeds 1e-9 of the interval): its file, then on.
+            rec.frame_at_output_time(sim, target)?;
+            continue;
         };
         let report = match sim.step(solver, dt) {
             Ok(r) => r,

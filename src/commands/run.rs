@@ -119,11 +119,11 @@ fn run_case<const D: usize>(
 
     // Everything that can be refused is checked before anything is written.
     let (mut sim, mut rec, mut record) = if resume {
-        let (path, c) = output::latest_valid(dir)?.ok_or_else(|| {
-            anyhow::anyhow!("{}: no checkpoint to resume from", dir.display())
-        })?;
+        let (path, c) = output::latest_valid(dir)?
+            .ok_or_else(|| anyhow::anyhow!("{}: no checkpoint to resume from", dir.display()))?;
         let sim = mps::snapshot::restore::<D>(&c, case, &path)?;
-        if sim.time >= case.run.end_time {
+        let stop_at = mps::run::stop_time(case.run.end_time, case.run.output_interval);
+        if sim.dt_towards(stop_at).is_none() {
             anyhow::bail!(
                 "{}: the run already reached t = {:.6} s; give a later --end-time to go on",
                 dir.display(),
@@ -161,36 +161,31 @@ fn run_case<const D: usize>(
     let end = case.run.end_time;
     let stop_flag = Arc::clone(&stop);
     let signal_seen = Arc::clone(&signal);
-    let result = run_to(
-        case,
-        &mut sim,
-        &mut solver,
-        end,
-        &mut rec,
-        &stop,
-        |s, r| {
-            if signal_seen.load(Ordering::SeqCst) != 0 {
-                stop_flag.store(true, Ordering::SeqCst);
-            }
-            bar.set_position((s.time * 1e6) as u64);
-            bar.set_message(format!("t = {:.4} s, KSP {} it", s.time, r.solve.iterations));
-            if verbose {
-                bar.suspend(|| {
-                    eprintln!(
-                        "step {} t={:.6} dt={:.3e} ksp={} {} res={:.2e} u_max={:.3} unknowns={}",
-                        s.step,
-                        s.time,
-                        r.dt,
-                        r.solve.iterations,
-                        r.solve.reason,
-                        r.solve.residual,
-                        r.u_max,
-                        r.unknowns
-                    )
-                });
-            }
-        },
-    );
+    let result = run_to(case, &mut sim, &mut solver, end, &mut rec, &stop, |s, r| {
+        if signal_seen.load(Ordering::SeqCst) != 0 {
+            stop_flag.store(true, Ordering::SeqCst);
+        }
+        bar.set_position((s.time * 1e6) as u64);
+        bar.set_message(format!(
+            "t = {:.4} s, KSP {} it",
+            s.time, r.solve.iterations
+        ));
+        if verbose {
+            bar.suspend(|| {
+                eprintln!(
+                    "step {} t={:.6} dt={:.3e} ksp={} {} res={:.2e} u_max={:.3} unknowns={}",
+                    s.step,
+                    s.time,
+                    r.dt,
+                    r.solve.iterations,
+                    r.solve.reason,
+                    r.solve.residual,
+                    r.u_max,
+                    r.unknowns
+                )
+            });
+        }
+    });
     bar.finish_and_clear();
 
     record.simulated_time = sim.time;
