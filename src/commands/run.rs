@@ -119,8 +119,11 @@ fn run_case<const D: usize>(
 
     // Everything that can be refused is checked before anything is written.
     let (mut sim, mut rec, mut record) = if resume {
+        // The folder must still be writable: the histories are cut back before the first step.
+        output::check_writable(dir)?;
         let (path, c) = output::latest_valid(dir)?
             .ok_or_else(|| anyhow::anyhow!("{}: no checkpoint to resume from", dir.display()))?;
+        warn_skipped_checkpoints(dir, &path, root);
         let sim = mps::snapshot::restore::<D>(&c, case, &path)?;
         let stop_at = mps::run::stop_time(case.run.end_time, case.run.output_interval);
         if sim.dt_towards(stop_at).is_none() {
@@ -235,6 +238,19 @@ fn run_case<const D: usize>(
             dir.display()
         ))),
         Err(e) => Err(e.into()),
+    }
+}
+
+/// Tells which newer checkpoints were skipped as damaged, and why, so that a fall-back to an
+/// older one is never silent.
+fn warn_skipped_checkpoints(dir: &Path, used: &Path, root: bool) {
+    let Ok(files) = output::checkpoint_files(dir) else {
+        return;
+    };
+    for (_, path) in files.iter().take_while(|(_, p)| p != used) {
+        if let (Err(e), true) = (output::Checkpoint::read(path), root) {
+            eprintln!("warning: {e}; resuming from `{}`", used.display());
+        }
     }
 }
 
