@@ -70,7 +70,10 @@ pub fn checkpoint<const D: usize>(
         "kind",
         Field::I32(p.kind.iter().map(|k| k.code()).collect()),
     );
-    c.set("id", Field::I64(p.id.iter().map(|&i| i64::from(i)).collect()));
+    c.set(
+        "id",
+        Field::I64(p.id.iter().map(|&i| i64::from(i)).collect()),
+    );
     c
 }
 
@@ -96,7 +99,9 @@ pub fn restore<const D: usize>(
                 n * D
             )));
         }
-        Ok(f.chunks_exact(D).map(VecD::<D>::from_column_slice).collect())
+        Ok(f.chunks_exact(D)
+            .map(VecD::<D>::from_column_slice)
+            .collect())
     };
     let position = vecs("position")?;
     let velocity = vecs("velocity")?;
