@@ -112,7 +112,8 @@ fn run_case<const D: usize>(
         output_interval: case.run.output_interval,
         checkpoint_interval: args.checkpoint_interval,
         checkpoint_wall_interval: args.checkpoint_wall_interval,
-        boundary: args.boundary,
+        // A resumed run keeps writing what its particle files hold, --boundary or not.
+        boundary: args.boundary || (resume && wrote_boundary(dir)),
     };
     set_default_options(petsc)?;
     let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
@@ -194,11 +195,10 @@ fn run_case<const D: usize>(
     record.simulated_time = sim.time;
     record.steps = sim.step;
     record.wall_seconds += sim.timers.total();
-    record.phase_seconds = sim
-        .timers
-        .entries()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
+    // Summed over the segments of a resumed run, like the wall time.
+    for (k, v) in sim.timers.entries() {
+        *record.phase_seconds.entry(k.to_string()).or_insert(0.0) += v;
+    }
     let (status, code) = match &result {
         Ok(s) if s.interrupted => {
             let sig = signal.load(Ordering::SeqCst) as u8;
@@ -239,6 +239,18 @@ fn run_case<const D: usize>(
         ))),
         Err(e) => Err(e.into()),
     }
+}
+
+/// Whether the run in `dir` put wall and dummy particles in its particle files (its last listed
+/// file has some).
+fn wrote_boundary(dir: &Path) -> bool {
+    let Ok(pvd) = output::Pvd::read(&dir.join(output::PVD_FILE)) else {
+        return false;
+    };
+    pvd.entries()
+        .last()
+        .and_then(|e| output::read_vtu(&dir.join(&e.file)).ok())
+        .is_some_and(|f| f.particle_type.iter().any(|&t| t != output::FLUID))
 }
 
 /// Tells which newer checkpoints were skipped as damaged, and why, so that a fall-back to an
