@@ -966,3 +966,66 @@ fn another_runs_output_is_kept_unless_overwrite_is_given() {
     );
     assert_eq!(verify_output_dir(&out).unwrap().pvd_entries, 3);
 }
+
+#[test]
+fn a_resumed_run_keeps_the_boundary_particles_and_sums_its_phase_times() {
+    let tmp = scratch();
+    let case = case_file(tmp.path());
+    let out = tmp.path().join("run");
+    mps_ok(&[
+        os(&case),
+        os("--out"),
+        os(&out),
+        os("--end-time"),
+        os("0.02"),
+        os("--boundary"),
+        os("-q"),
+    ]);
+    let record = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&fs::read_to_string(dir.join("run.json")).unwrap()).unwrap()
+    };
+    let first = record(&out);
+    // Resumed without --boundary: the files go on holding every particle.
+    mps_ok(&[
+        os("--resume"),
+        os(&out),
+        os("--end-time"),
+        os("0.04"),
+        os("-q"),
+    ]);
+    let pvd = Pvd::read(&out.join("particles.pvd")).unwrap();
+    assert_eq!(pvd.entries().len(), 3);
+    for e in pvd.entries() {
+        let f = read_vtu(&out.join(&e.file)).unwrap();
+        assert!(
+            f.len() > N_FLUID && f.particle_type.contains(&WALL),
+            "{}",
+            e.file
+        );
+    }
+    // The record covers both segments.
+    let second = record(&out);
+    for phase in ["solve", "neighbour_search", "output"] {
+        let (a, b) = (
+            first["phase_seconds"][phase].as_f64().unwrap(),
+            second["phase_seconds"][phase].as_f64().unwrap(),
+        );
+        assert!(b > a, "{phase}: {b} s after the resume, {a} s before");
+    }
+    assert!(second["wall_seconds"].as_f64() > first["wall_seconds"].as_f64());
+    // The wall time is the phases' sum, summed over segments: so are the phase times.
+    for r in [&first, &second] {
+        let sum: f64 = r["phase_seconds"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_f64().unwrap())
+            .sum();
+        let wall = r["wall_seconds"].as_f64().unwrap();
+        assert!(
+            (sum - wall).abs() <= 1e-9 * wall,
+            "phases {sum} s, wall {wall} s"
+        );
+    }
+    assert_eq!(second["steps"], step_rows(&out) as u64);
+}
