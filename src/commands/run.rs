@@ -154,10 +154,14 @@ fn run_case<const D: usize>(
     record.petsc_options = petsc_args.to_vec();
     record.write(&dir.join(RUN_JSON))?;
 
-    // Ctrl-C and SIGTERM finish the step, write, and stop.
+    // Ctrl-C and SIGTERM finish the step, write, and stop. A second one stops at once (exit
+    // 128 + signal): every file is written atomically, so what is there stays whole.
     let signal = Arc::new(AtomicUsize::new(0));
+    let signalled = Arc::new(AtomicBool::new(false));
     for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(s, 128 + s, Arc::clone(&signalled))?;
         signal_hook::flag::register_usize(s, Arc::clone(&signal), s as usize)?;
+        signal_hook::flag::register(s, Arc::clone(&signalled))?;
     }
     let stop = Arc::new(AtomicBool::new(false));
     let bar = progress(args.quiet || !root, case.run.end_time, sim.time);
