@@ -1029,3 +1029,51 @@ fn a_resumed_run_keeps_the_boundary_particles_and_sums_its_phase_times() {
     }
     assert_eq!(second["steps"], step_rows(&out) as u64);
 }
+
+#[test]
+/// A second Ctrl-C exits at once (status 130) instead of waiting for the step and the writes.
+/// Whether it lands before the first one's writes are done is up to timing, so what is checked
+/// is what holds either way: status 130, whole files, a resume to the reference's end.
+fn two_sigints_leave_whole_files_and_a_resumable_run() {
+    let reference = reference();
+    let tmp = scratch();
+    let case = case_file(tmp.path());
+    let out = tmp.path().join("run");
+    // Checkpoints every 0.01 s, so there is one to resume from wherever the second signal lands.
+    let mut child = mps_with_threads(
+        &[
+            os(&case),
+            os("--out"),
+            os(&out),
+            os("--checkpoint-interval"),
+            os("0.01"),
+            os("-q"),
+        ],
+        1,
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .unwrap();
+    wait_for(&mut child, "100 steps", || step_rows(&out) >= 100);
+    send_signal(&child, "INT");
+    send_signal(&child, "INT");
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status}");
+    verify_output_dir(&out).unwrap();
+    mps_ok(&[os("--resume"), os(&out), os("-q")]);
+    // Whether or not the first signal's frame got written, the end is the reference's.
+    let extra = Pvd::read(&out.join("particles.pvd"))
+        .unwrap()
+        .entries()
+        .len() as u64
+        - Pvd::read(&reference.join("particles.pvd"))
+            .unwrap()
+            .entries()
+            .len() as u64;
+    assert!(extra <= 1);
+    assert_same_final_particles(&out, reference, "two SIGINTs, resumed", extra);
+    for name in ["steps.csv", "front.csv", "probes.csv"] {
+        assert_same_file(&out, reference, name, "two SIGINTs, resumed");
+    }
+}
