@@ -28,6 +28,7 @@ pub mod run;
 pub mod snapshot;
 pub mod sparse;
 pub mod step;
+pub mod surface;
 pub mod timer;
 pub mod timestep;
 pub mod validation;

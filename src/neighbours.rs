@@ -1,7 +1,7 @@
 //! Neighbour search on a uniform cell grid, rebuilt every step.
 //!
-//! Space is cut into cubic cells as wide as the search radius; particles are counting-sorted into
-//! cells, so each particle's neighbours lie in its own cell and the `3^D` around it. The build is
+//! Space is cut into cubic cells half as wide as the search radius; particles are counting-sorted
+//! into cells, so each particle's neighbours lie in the `5^D` cells around its own. The build is
 //! O(N) and parallel (rayon); one search at the largest radius in use serves every operator,
 //! which then keeps the neighbours inside its own radius.
 //!
@@ -22,7 +22,9 @@ pub enum NeighbourError {
         index: usize,
     },
     /// The particles are spread over so many cells that the grid would not fit.
-    #[error("the particles span {cells} cells of {radius} m: a particle has flown far from the rest")]
+    #[error(
+        "the particles span {cells} cells of {radius} m: a particle has flown far from the rest"
+    )]
     TooSpread {
         /// Cells the bounding box would need.
         cells: f64,
@@ -60,16 +62,17 @@ impl NeighbourList {
         n_query: usize,
         radius: f64,
     ) -> Result<Self, NeighbourError> {
-        Self::build_for(positions, n_query, radius, |_| true)
+        Self::build_for(positions, n_query, radius, |_| radius)
     }
 
-    /// As [`NeighbourList::build`], but only the query particles `wanted` accepts get a list
-    /// (the others get an empty one): dummy particles, say, which no operator is evaluated at.
+    /// As [`NeighbourList::build`], with a radius of its own for each query particle, at most
+    /// `radius` (0 gives an empty list): fluid particles need the viscous radius, wall
+    /// particles only the pressure radius, dummy particles nothing.
     pub fn build_for<const D: usize>(
         positions: &[VecD<D>],
         n_query: usize,
         radius: f64,
-        wanted: impl Fn(usize) -> bool + Sync,
+        radius_of: impl Fn(usize) -> f64 + Sync,
     ) -> Result<Self, NeighbourError> {
         assert!(radius > 0.0 && n_query <= positions.len());
         if let Some(index) = positions
@@ -78,8 +81,9 @@ impl NeighbourList {
         {
             return Err(NeighbourError::NonFinite { index });
         }
-        let grid = CellGrid::new(positions, radius)?;
-        let r2 = radius * radius;
+        // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the area
+        // hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as many).
+        let grid = CellGrid::new(positions, 0.5 * radius)?;
         let offsets = grid.neighbour_cell_offsets();
 
         // Each chunk of query particles gathers its lists on its own; the chunks are then joined
@@ -93,10 +97,12 @@ impl NeighbourList {
                 let mut found = Vec::new();
                 for i in start..end {
                     let before = found.len();
-                    if !wanted(i) {
+                    let ri = radius_of(i).min(radius);
+                    if ri <= 0.0 {
                         counts.push(0);
                         continue;
                     }
+                    let r2 = ri * ri;
                     let pi = positions[i];
                     let ci = grid.cell_coords(&pi);
                     for off in &offsets {
@@ -104,8 +110,7 @@ impl NeighbourList {
                             continue;
                         };
                         for &j in grid.particles_in(c) {
-                            if j as usize != i && (positions[j as usize] - pi).norm_squared() < r2
-                            {
+                            if j as usize != i && (positions[j as usize] - pi).norm_squared() < r2 {
                                 found.push(j);
                             }
                         }
@@ -274,22 +279,20 @@ impl<const D: usize> CellGrid<D> {
 
     #[inline]
     fn linear(&self, c: &[usize; D]) -> usize {
-        let mut idx = 0;
-        for d in 0..D {
-            idx = idx * self.dims[d] + c[d];
-        }
-        idx
+        c.iter()
+            .zip(&self.dims)
+            .fold(0, |idx, (&c, &n)| idx * n + c)
     }
 
-    /// The `3^D` offsets in {-1, 0, 1}^D, in lexicographic order.
+    /// The `5^D` offsets in {-2, …, 2}^D, in lexicographic order.
     fn neighbour_cell_offsets(&self) -> Vec<[i64; D]> {
-        let mut out = Vec::with_capacity(3usize.pow(D as u32));
-        for k in 0..3usize.pow(D as u32) {
+        let mut out = Vec::with_capacity(5usize.pow(D as u32));
+        for k in 0..5usize.pow(D as u32) {
             let mut off = [0i64; D];
             let mut rest = k;
             for d in (0..D).rev() {
-                off[d] = (rest % 3) as i64 - 1;
-                rest /= 3;
+                off[d] = (rest % 5) as i64 - 2;
+                rest /= 5;
             }
             out.push(off);
         }
