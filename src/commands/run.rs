@@ -121,17 +121,22 @@ fn run_case<const D: usize>(
         output_interval: case.run.output_interval,
         checkpoint_interval: args.checkpoint_interval,
         checkpoint_wall_interval: args.checkpoint_wall_interval,
-        boundary: args.boundary,
+        // A resumed run keeps writing what its particle files hold, --boundary or not.
+        boundary: args.boundary || (resume && wrote_boundary(dir)),
     };
     set_default_options(petsc)?;
     let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
 
     // Everything that can be refused is checked before anything is written.
     let (mut sim, mut rec, mut record) = if resume {
+        // The folder must still be writable: the histories are cut back before the first step.
+        output::check_writable(dir)?;
         let (path, c) = output::latest_valid(dir)?
             .ok_or_else(|| anyhow::anyhow!("{}: no checkpoint to resume from", dir.display()))?;
+        warn_skipped_checkpoints(dir, &path, root);
         let sim = mps::snapshot::restore::<D>(&c, case, &path)?;
-        if sim.time >= case.run.end_time {
+        let stop_at = mps::run::stop_time(case.run.end_time, case.run.output_interval);
+        if sim.dt_towards(stop_at).is_none() {
             anyhow::bail!(
                 "{}: the run already reached t = {:.6} s; give a later --end-time to go on",
                 dir.display(),
@@ -158,10 +163,14 @@ fn run_case<const D: usize>(
     record.petsc_options = petsc_args.to_vec();
     record.write(&dir.join(RUN_JSON))?;
 
-    // Ctrl-C and SIGTERM finish the step, write, and stop.
+    // Ctrl-C and SIGTERM finish the step, write, and stop. A second one stops at once (exit
+    // 128 + signal): every file is written atomically, so what is there stays whole.
     let signal = Arc::new(AtomicUsize::new(0));
+    let signalled = Arc::new(AtomicBool::new(false));
     for s in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(s, 128 + s, Arc::clone(&signalled))?;
         signal_hook::flag::register_usize(s, Arc::clone(&signal), s as usize)?;
+        signal_hook::flag::register(s, Arc::clone(&signalled))?;
     }
     let stop = Arc::new(AtomicBool::new(false));
     let bar = progress(args.quiet || !root, case.run.end_time, sim.time);
@@ -199,11 +208,10 @@ fn run_case<const D: usize>(
     record.simulated_time = sim.time;
     record.steps = sim.step;
     record.wall_seconds += sim.timers.total();
-    record.phase_seconds = sim
-        .timers
-        .entries()
-        .map(|(k, v)| (k.to_string(), v))
-        .collect();
+    // Summed over the segments of a resumed run, like the wall time.
+    for (k, v) in sim.timers.entries() {
+        *record.phase_seconds.entry(k.to_string()).or_insert(0.0) += v;
+    }
     let (status, code) = match &result {
         Ok(s) if s.interrupted => {
             let sig = signal.load(Ordering::SeqCst) as u8;
@@ -243,6 +251,31 @@ fn run_case<const D: usize>(
             dir.display()
         ))),
         Err(e) => Err(e.into()),
+    }
+}
+
+/// Whether the run in `dir` put wall and dummy particles in its particle files (its last listed
+/// file has some).
+fn wrote_boundary(dir: &Path) -> bool {
+    let Ok(pvd) = output::Pvd::read(&dir.join(output::PVD_FILE)) else {
+        return false;
+    };
+    pvd.entries()
+        .last()
+        .and_then(|e| output::read_vtu(&dir.join(&e.file)).ok())
+        .is_some_and(|f| f.particle_type.iter().any(|&t| t != output::FLUID))
+}
+
+/// Tells which newer checkpoints were skipped as damaged, and why, so that a fall-back to an
+/// older one is never silent.
+fn warn_skipped_checkpoints(dir: &Path, used: &Path, root: bool) {
+    let Ok(files) = output::checkpoint_files(dir) else {
+        return;
+    };
+    for (_, path) in files.iter().take_while(|(_, p)| p != used) {
+        if let (Err(e), true) = (output::Checkpoint::read(path), root) {
+            eprintln!("warning: {e}; resuming from `{}`", used.display());
+        }
     }
 }
 
