@@ -212,23 +212,25 @@ impl<const D: usize> Simulation<D> {
         timestep::courant_dt(&self.particles, &self.model)
     }
 
-    /// The largest step to take towards `end_time`, or `None` when it is reached.
+    /// The step to take towards `end_time` (an output time, or the end), or `None` when it is
+    /// reached: the remaining time cut into the fewest equal steps no longer than the stable
+    /// one, Δt = remaining / ⌈remaining / Δt_stable⌉.
     ///
-    /// A tiny last step must never happen: the correction velocity is a displacement over Δt,
-    /// so a step of 1e-15 s would give enormous velocities. When less than two stable steps
-    /// remain, the rest is split in two, so no step is shorter than half a stable one.
+    /// Landing on a time must not take a short step: the correction velocity is a displacement
+    /// over Δt and the PPE source scales with 1/Δt², so a step of a small fraction of the
+    /// stable one gives spurious velocities and pressures (a round-off of 1e-18 s over a whole
+    /// step once gave two half steps, and pressures 40% low, at every output time). Spread
+    /// evenly, the steps before an output time are at most a fraction 1/n shorter.
     pub fn dt_towards(&self, end_time: f64) -> Option<f64> {
         let dt = self.stable_dt();
         let remaining = end_time - self.time;
         if remaining <= 1e-9 * dt {
-            None
-        } else if remaining <= dt {
-            Some(remaining)
-        } else if remaining < 2.0 * dt {
-            Some(0.5 * remaining)
-        } else {
-            Some(dt)
+            return None;
         }
+        // The tolerance keeps a remainder over a whole number of steps by round-off from
+        // costing a step more.
+        let n = (remaining / dt - 1e-9).ceil().max(1.0);
+        Some(remaining / n)
     }
 
     /// Advances one step of at most `dt_limit` seconds. On failure the state is unchanged.
