@@ -8,7 +8,7 @@
 
 use crate::case::Case;
 use crate::geometry;
-use crate::output::{self, vtu_name, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE};
+use crate::output::{self, vtu_name, Checkpoint, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE};
 use crate::particles::{Kind, VecD};
 use crate::pressure::PressureSolver;
 use crate::snapshot;
@@ -85,14 +85,12 @@ pub fn front<const D: usize>(sim: &Simulation<D>) -> f64 {
 }
 
 /// Round-off tolerance of the output-time grid, as a fraction of the output interval: a time this
-/// close to a grid point is at it. Steps are never shorter than half a stable step, which is many
-/// orders of magnitude longer.
+/// close to an output time is at it.
 const GRID_TOLERANCE: f64 = 1e-9;
 
 /// The first output time k·Δt_out (k = 0, 1, …) after `time`.
 ///
-/// Output times are computed as products, never as running sums, so that every run of a case
-/// (stopped and resumed or not) meets the same grid to the last bit.
+/// Output times are products, not running sums, so that a resumed run meets the same ones.
 ///
 /// ```
 /// use mps::run::next_output_time;
@@ -106,26 +104,6 @@ pub fn next_output_time(time: f64, interval: f64) -> f64 {
         k += 1.0;
     }
     k * interval
-}
-
-/// Where a run to `end_time` stops: the end time, or the output time it names to round-off.
-///
-/// A run steps onto every output time exactly (see [`run_to`]); an end time that is an output
-/// time must be met by the same bits, so that a run stopped there and resumed takes the same
-/// steps as one that went on (`3.0 * 0.1` is not `0.3`).
-///
-/// ```
-/// use mps::run::stop_time;
-/// assert_eq!(stop_time(0.3, 0.1), 3.0 * 0.1);
-/// assert_eq!(stop_time(0.25, 0.1), 0.25);
-/// ```
-pub fn stop_time(end_time: f64, interval: f64) -> f64 {
-    let grid = (end_time / interval).round() * interval;
-    if (grid - end_time).abs() <= GRID_TOLERANCE * interval {
-        grid
-    } else {
-        end_time
-    }
 }
 
 /// What a finished (or stopped) run reports.
@@ -301,24 +279,16 @@ impl Recorder {
         self.frame_if_due(sim)
     }
 
-    /// Writes a particle file when the simulation has reached the next output time.
+    /// Writes a particle file when the simulation has reached the next output time: at the
+    /// first step that ends at or after it. (The steps are not shortened to meet output times:
+    /// MPS pressures depend on Δt, and frames taken after odd short steps would be biased.)
     fn frame_if_due<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
         let interval = self.plan.output_interval;
         if sim.time + GRID_TOLERANCE * interval < self.next_output_time {
             return Ok(());
         }
-        self.frame_at_output_time(sim, sim.time)
-    }
-
-    /// Writes the particle file of the output time `at` (which the simulation has reached) and
-    /// moves on to the next output time.
-    fn frame_at_output_time<const D: usize>(
-        &mut self,
-        sim: &Simulation<D>,
-        at: f64,
-    ) -> Result<(), RunError> {
         self.write_frame(sim)?;
-        self.next_output_time = next_output_time(at.max(sim.time), self.plan.output_interval);
+        self.next_output_time = next_output_time(sim.time, interval);
         Ok(())
     }
 
@@ -355,9 +325,19 @@ impl Recorder {
         sim: &Simulation<D>,
         case: &Case,
     ) -> Result<PathBuf, RunError> {
-        let c = snapshot::checkpoint(sim, case, self.output_counter, self.next_output_time);
-        let path = output::write_checkpoint(&self.plan.dir, &c, 2)?;
-        while self.next_checkpoint_time <= sim.time + 1e-12 {
+        let c = self.checkpoint(sim, case);
+        self.store_checkpoint(&c, sim.time)
+    }
+
+    /// The current state as a checkpoint, with this recorder's counters.
+    pub fn checkpoint<const D: usize>(&self, sim: &Simulation<D>, case: &Case) -> Checkpoint {
+        snapshot::checkpoint(sim, case, self.output_counter, self.next_output_time)
+    }
+
+    /// Writes `c` (of the state at `time`), keeping the newest two, and resets the intervals.
+    fn store_checkpoint(&mut self, c: &Checkpoint, time: f64) -> Result<PathBuf, RunError> {
+        let path = output::write_checkpoint(&self.plan.dir, c, 2)?;
+        while self.next_checkpoint_time <= time + 1e-12 {
             self.next_checkpoint_time += self.plan.checkpoint_interval;
         }
         self.last_checkpoint_wall = Instant::now();
@@ -372,11 +352,12 @@ impl Recorder {
 
 /// Steps `sim` to `end_time`, recording each step and calling `on_step` after it.
 ///
-/// The steps land exactly on every output time k·Δt_out (the step before one is shortened, see
-/// [`Simulation::dt_towards`]) and on the end time ([`stop_time`]). So the particle files are at
-/// the output times, and the steps depend only on the state and the output grid, not on where
-/// a run was stopped: a run stopped at an output time or at a checkpoint and resumed takes the
-/// very steps of one that was never stopped.
+/// The run steps at the stable Δt; only the last one or two steps are shortened to meet the end
+/// time ([`Simulation::dt_towards`]). A run resumed to a later end time must not inherit those
+/// shortened steps, or it would not end where a run that was never stopped does: so the final
+/// checkpoint is of the state before them (the last one the unstopped run also passes through),
+/// and a resume re-runs them at the stable Δt. Periodic checkpoints are not written during them
+/// either. The final particle file is of the end time itself.
 ///
 /// When `stop` is raised (by a signal handler), the step under way finishes, the current
 /// particles and a checkpoint are written, and the run returns with `interrupted` set. A failed
@@ -395,29 +376,26 @@ pub fn run_to<const D: usize>(
     let timers_before = sim.timers.clone();
     let mut summary = RunSummary::default();
     let mut iterations = 0usize;
-    let stop_at = stop_time(end_time, rec.plan.output_interval);
+    // The state before the first step shortened to meet the end time.
+    let mut unshortened: Option<(Checkpoint, f64)> = None;
     let result = loop {
         if stop.load(Ordering::SeqCst) {
             summary.interrupted = true;
             break Ok(());
         }
-        let target = rec.next_output_time.min(stop_at);
-        let Some(dt) = sim.dt_towards(target) else {
-            if target >= stop_at {
-                break Ok(());
-            }
-            // At an output time by the step's tolerance but not by the grid's (a Δt so long
-            // that 1e-9 of it exceeds 1e-9 of the interval): its file, then on.
-            rec.frame_at_output_time(sim, target)?;
-            continue;
+        let Some(dt) = sim.dt_towards(end_time) else {
+            break Ok(());
         };
+        if unshortened.is_none() && dt < sim.stable_dt() {
+            unshortened = Some((rec.checkpoint(sim, case), sim.time));
+        }
         let report = match sim.step(solver, dt) {
             Ok(r) => r,
             Err(e) => break Err(RunError::from(e)),
         };
         let t = Instant::now();
         rec.record(sim, &report)?;
-        if rec.checkpoint_due(sim.time) {
+        if unshortened.is_none() && rec.checkpoint_due(sim.time) {
             rec.write_checkpoint(sim, case)?;
         }
         sim.timers.add(Phase::Output, t.elapsed().as_secs_f64());
@@ -429,7 +407,10 @@ pub fn run_to<const D: usize>(
     // The end, an interruption or a failure: the state reached is written in every case.
     let t = Instant::now();
     rec.write_frame(sim)?;
-    rec.write_checkpoint(sim, case)?;
+    match &unshortened {
+        Some((c, time)) => rec.store_checkpoint(c, *time)?,
+        None => rec.write_checkpoint(sim, case)?,
+    };
     sim.timers.add(Phase::Output, t.elapsed().as_secs_f64());
     result?;
     summary.time = sim.time;

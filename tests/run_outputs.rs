@@ -327,10 +327,23 @@ fn frames_hold_the_solver_state_and_open_in_pyvista_and_vtk() {
         os("icc"),
     ]);
 
-    // The collection lists a file at every output time k·0.02 s, at the pvd's 6 decimals, and
-    // each file's own TimeValue is that output time to the bit: the steps land on them.
+    // The collection lists a file at every output time k·0.02 s: the first step that ends at
+    // or after it (steps.csv), and the end time. The pvd gives it to 6 decimals, each file's
+    // own TimeValue to the bit.
+    let (_, steps) = csv(&out.join("steps.csv"));
+    let step_times: Vec<f64> = steps.iter().map(|r| r[1].parse().unwrap()).collect();
+    let mut times: Vec<f64> = vec![0.0];
+    for k in 1..5 {
+        let grid = k as f64 * OUTPUT_INTERVAL;
+        times.push(*step_times.iter().find(|&&t| t >= grid - 1e-12).unwrap());
+    }
+    times.push(0.1);
+    assert_eq!(
+        *step_times.last().unwrap(),
+        0.1,
+        "the run ends at its end time"
+    );
     let pvd = Pvd::read(&out.join("particles.pvd")).unwrap();
-    let times: Vec<f64> = (0..=5).map(|k| k as f64 * OUTPUT_INTERVAL).collect();
     assert_eq!(pvd.entries().len(), times.len(), "{:?}", pvd.entries());
     let mut frames = Vec::new();
     for (k, (e, &t)) in pvd.entries().iter().zip(&times).enumerate() {
@@ -368,21 +381,27 @@ fn frames_hold_the_solver_state_and_open_in_pyvista_and_vtk() {
         frames[5].pressure.iter().any(|&p| p > 1000.0),
         "a 0.4 m column has kPa pressures at its foot"
     );
-    let (_, steps) = csv(&out.join("steps.csv"));
     let n_fluid_col = 7;
     assert_eq!(steps.last().unwrap()[n_fluid_col], N_FLUID.to_string());
 
     // The pressures are those the solver computed. (a) The checkpoints hold the simulation's
-    // own arrays (raw bits): at 0.08 and 0.1 s they equal the frames', particle by particle.
+    // own arrays (raw bits): the one of the step after 0.08 s equals that frame, particle by
+    // particle. (The other is of the state before the two steps shortened to meet 0.1 s.)
     let ckpts = checkpoint_files(&out).unwrap();
     assert_eq!(ckpts.len(), 2, "{ckpts:?}");
+    let mut matched = 0;
     for (_, path) in &ckpts {
         let c = Checkpoint::read(path).unwrap();
-        let k = times
-            .iter()
-            .position(|&t| t.to_bits() == c.time.to_bits())
-            .unwrap_or_else(|| panic!("checkpoint at t = {} is not at an output time", c.time));
-        assert!(k == 4 || k == 5, "checkpoint at t = {}", c.time);
+        let Some(k) = times.iter().position(|&t| t.to_bits() == c.time.to_bits()) else {
+            assert!(
+                c.time < 0.1 && c.time > 0.1 - 2.0 * 5e-4,
+                "checkpoint at {}",
+                c.time
+            );
+            continue;
+        };
+        assert_eq!(k, 4, "checkpoint at t = {}", c.time);
+        matched += 1;
         let f = &frames[k];
         let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
         assert_eq!(c.f64s("pressure").unwrap().len(), n);
@@ -397,6 +416,7 @@ fn frames_hold_the_solver_state_and_open_in_pyvista_and_vtk() {
         assert_eq!(c.i64s("id").unwrap(), &f.id[..]);
         assert_eq!(c.i32s("kind").unwrap(), &f.particle_type[..]);
     }
+    assert_eq!(matched, 1);
     // (b) probes.csv holds the probe particle's pressure after every step, as the solver left
     // it: at every output time it equals that particle's pressure in the frame.
     let probe_id = {
@@ -498,10 +518,9 @@ fn a_run_stopped_and_resumed_ends_bit_for_bit_where_an_unstopped_one_does() {
         os("0.1"),
         os("-q"),
     ]);
-    assert_eq!(
-        Checkpoint::read(&newest_checkpoint(&out).1).unwrap().time,
-        0.1
-    );
+    // Its last checkpoint is of the state before the steps shortened to meet 0.1 s.
+    let t = Checkpoint::read(&newest_checkpoint(&out).1).unwrap().time;
+    assert!(t <= 0.1 && t > 0.1 - 2.0 * 5e-4, "t = {t}");
     mps_ok(&[
         os("--resume"),
         os(&out),
@@ -668,12 +687,6 @@ fn interrupt_and_resume(signal: &str, code: i32) {
     mps_ok(&[os("--resume"), os(&out), os("-q")]);
     let what = format!("SIG{signal} at step {step} (t = {}), resumed", c.time);
     println!("{what}");
-    let at_output_time = is_output_time(c.time);
-    assert_same_final_particles(&out, reference, &what, u64::from(!at_output_time));
-    for name in ["steps.csv", "front.csv", "probes.csv"] {
-        assert_same_file(&out, reference, name, &what);
-    }
-    // The particle files: the reference's, plus the one of the stopping time.
     let times = |dir: &Path| {
         Pvd::read(&dir.join("particles.pvd"))
             .unwrap()
@@ -682,18 +695,18 @@ fn interrupt_and_resume(signal: &str, code: i32) {
             .map(|e| read_vtu(&dir.join(&e.file)).unwrap().time)
             .collect::<Vec<_>>()
     };
+    let at_frame = times(reference).contains(&c.time);
+    assert_same_final_particles(&out, reference, &what, u64::from(!at_frame));
+    for name in ["steps.csv", "front.csv", "probes.csv"] {
+        assert_same_file(&out, reference, name, &what);
+    }
+    // The particle files: the reference's, plus the one of the stopping time.
     let mut expected = times(reference);
-    if !at_output_time {
+    if !at_frame {
         expected.push(c.time);
         expected.sort_by(f64::total_cmp);
     }
     assert_eq!(times(&out), expected);
-}
-
-/// Whether `t` is an output time k·0.02 s to the bit.
-fn is_output_time(t: f64) -> bool {
-    let k = (t / OUTPUT_INTERVAL).round();
-    (k * OUTPUT_INTERVAL).to_bits() == t.to_bits()
 }
 
 #[test]

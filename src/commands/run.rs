@@ -126,17 +126,23 @@ fn run_case<const D: usize>(
             .ok_or_else(|| anyhow::anyhow!("{}: no checkpoint to resume from", dir.display()))?;
         warn_skipped_checkpoints(dir, &path, root);
         let sim = mps::snapshot::restore::<D>(&c, case, &path)?;
-        let stop_at = mps::run::stop_time(case.run.end_time, case.run.output_interval);
-        if sim.dt_towards(stop_at).is_none() {
+        let mut record = RunRecord::read(&dir.join(RUN_JSON))?;
+        // A finished run's last checkpoint is from before its shortened last steps (see
+        // `run_to`): whether it reached the end time is in the record.
+        let reached = if record.status == RunStatus::Finished {
+            record.simulated_time.max(sim.time)
+        } else {
+            sim.time
+        };
+        if case.run.end_time - reached <= 1e-9 * sim.stable_dt() {
             anyhow::bail!(
                 "{}: the run already reached t = {:.6} s; give a later --end-time to go on",
                 dir.display(),
-                sim.time
+                reached
             );
         }
         let probes = Probes::resolve(case, &sim)?;
         let rec = Recorder::resume(plan, case, &probes, &c)?;
-        let mut record = RunRecord::read(&dir.join(RUN_JSON))?;
         record.resumed_from.push(record.start_time.clone());
         record.status = RunStatus::Running;
         (sim, rec, record)
