@@ -150,7 +150,9 @@ fn run_case<const D: usize>(
                 reached
             );
         }
-        let probes = Probes::resolve(case, &sim)?;
+        // Probes follow the particles nearest their points at t = 0, not at the checkpoint: the
+        // recorder finds them by id.
+        let probes = Probes::resolve(case, &Simulation::<D>::new(case))?;
         let rec = Recorder::resume(plan, case, &probes, &c)?;
         record.resumed_from.push(record.start_time.clone());
         record.status = RunStatus::Running;
