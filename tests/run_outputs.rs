@@ -49,6 +49,11 @@ output_interval = 0.02
 name = "probe1"
 position = [-0.01, 0.01]
 kind = "wall"
+
+[[probes]]
+name = "fluid1"
+position = [0.1, 0.01]
+kind = "fluid"
 "#;
 const OUTPUT_INTERVAL: f64 = 0.02;
 const N_FLUID: usize = 10 * 20;
@@ -431,7 +436,7 @@ fn frames_hold_the_solver_state_and_open_in_pyvista_and_vtk() {
         f.id[i]
     };
     let (header, probes) = csv(&out.join("probes.csv"));
-    assert_eq!(header, ["time", "probe1"]);
+    assert_eq!(header, ["time", "probe1", "fluid1"]);
     let mut nonzero = 0;
     for (f, &t) in frames.iter().zip(&times).skip(1) {
         let row = probes
