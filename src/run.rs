@@ -92,28 +92,6 @@ pub fn front<const D: usize>(sim: &Simulation<D>) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Round-off tolerance of the output-time grid, as a fraction of the output interval: a time this
-/// close to an output time is at it.
-const GRID_TOLERANCE: f64 = 1e-9;
-
-/// The first output time k·Δt_out (k = 0, 1, …) after `time`.
-///
-/// Output times are products, not running sums, so that a resumed run meets the same ones.
-///
-/// ```
-/// use mps::run::next_output_time;
-/// assert_eq!(next_output_time(0.0, 0.01), 0.01);
-/// assert_eq!(next_output_time(0.1, 0.01), 11.0 * 0.01);
-/// assert_eq!(next_output_time(0.10001, 0.01), 11.0 * 0.01);
-/// ```
-pub fn next_output_time(time: f64, interval: f64) -> f64 {
-    let mut k = (time / interval).floor().max(0.0);
-    while k * interval <= time + GRID_TOLERANCE * interval {
-        k += 1.0;
-    }
-    k * interval
-}
-
 /// What a finished (or stopped) run reports.
 #[derive(Debug, Clone, Default)]
 pub struct RunSummary {
@@ -313,12 +291,14 @@ impl Recorder {
     /// first step that ends at or after it. (The steps are not shortened to meet output times:
     /// MPS pressures depend on Δt, and frames taken after odd short steps would be biased.)
     fn frame_if_due<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
-        let interval = self.plan.output_interval;
-        if sim.time + GRID_TOLERANCE * interval < self.next_output_time {
+        // A hair of tolerance, so that an output time hit to round-off is not put off a step.
+        if sim.time + 1e-12 < self.next_output_time {
             return Ok(());
         }
         self.write_frame(sim)?;
-        self.next_output_time = next_output_time(sim.time, interval);
+        while self.next_output_time <= sim.time + 1e-12 {
+            self.next_output_time += self.plan.output_interval;
+        }
         Ok(())
     }
 
