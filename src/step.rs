@@ -67,6 +67,19 @@ pub enum StepError {
         /// The particle's id.
         id: u32,
     },
+    /// The flow blew up: the Courant condition drove the time step down by six orders of
+    /// magnitude (a particle far faster than any in the flow).
+    #[error("step {step}, t = {time:.6} s: the flow blew up: a fluid particle moves at {u_max:.3e} m/s, so the Courant condition asks for dt = {dt:.3e} s")]
+    Unstable {
+        /// Step number.
+        step: u64,
+        /// Time, s.
+        time: f64,
+        /// The largest fluid speed, m/s.
+        u_max: f64,
+        /// The time step it asks for, s.
+        dt: f64,
+    },
     /// A fluid particle went through a wall or flew off.
     #[error(
         "step {step}, t = {time:.6} s: fluid particle {id} escaped the tank, at {position:?} m"
@@ -247,7 +260,16 @@ impl<const D: usize> Simulation<D> {
         let t = &mut self.timers;
 
         // 6. The time step, from the Courant condition on the velocities at the step's start.
-        let dt = timestep::courant_dt(p, m).min(dt_limit);
+        let stable = timestep::courant_dt(p, m);
+        if stable < 1e-6 * m.dt_max {
+            return Err(StepError::Unstable {
+                step,
+                time,
+                u_max: timestep::max_fluid_speed(p),
+                dt: stable,
+            });
+        }
+        let dt = stable.min(dt_limit);
 
         // One neighbour search, at the largest radius plus a skin, serves every operator: the
         // viscous term walks the long list, the pressure operators a short one cut from it.

@@ -82,34 +82,45 @@ fn assert_all_converged(dir: &Path) {
     }
 }
 
-/// No fluid particle went through a wall or the floor, in any particle file: below the walls'
-/// tops, x within the tank's inner faces (and z in 3D), and y above the floor, to half a spacing
-/// (a particle's centre sits l0/2 from a face when it touches it, and the wall particles push
-/// back from there). Above the tops the tank is open: a particle that flies over a wall spills
-/// out and leaves the run, which is not a loss through a wall.
-fn assert_none_lost(dir: &Path, tank: &[f64], l0: f64) {
+/// No fluid particle went through a wall or the floor. In every particle file, below the walls'
+/// tops, a fluid particle is within the wall particles' layers (`wall` m thick: at the impact on
+/// the downstream wall a particle can be pressed for a moment as deep as the first wall
+/// particle's centre, half a spacing into the wall; beyond the layers it would be through);
+/// above the tops the tank is open, and a particle that flies over a wall spills out and leaves
+/// the run, which is not a loss through a wall. In the last file every fluid particle is back
+/// inside the inner faces, to half a spacing (a particle's centre sits l0/2 from a face when it
+/// touches it). Returns the deepest penetration past an inner face, m.
+fn assert_none_lost(dir: &Path, tank: &[f64], l0: f64, wall: f64) -> f64 {
     let pvd = Pvd::read(&dir.join("particles.pvd")).unwrap();
     assert!(pvd.entries().len() > 10);
-    for e in pvd.entries() {
+    let mut deepest: f64 = 0.0;
+    let last = pvd.entries().len() - 1;
+    for (k, e) in pvd.entries().iter().enumerate() {
         let f = read_vtu(&dir.join(&e.file)).unwrap();
+        let margin = if k == last { 0.5 * l0 } else { wall };
         for (p, &t) in f.positions.iter().zip(&f.particle_type) {
             if t != FLUID {
                 continue;
             }
-            let within = p[0] > -0.5 * l0
-                && p[0] < tank[0] + 0.5 * l0
-                && (tank.len() < 3 || (p[2] > -0.5 * l0 && p[2] < tank[2] + 0.5 * l0));
-            let inside = p[1] > -0.5 * l0 && (within || p[1] > tank[1]);
+            assert!(p.iter().all(|c| c.is_finite()));
+            let mut past: f64 = -p[1];
+            for d in [0, 2].into_iter().filter(|&d| d < tank.len()) {
+                past = past.max(-p[d]).max(p[d] - tank[d]);
+            }
+            let over_the_top = p[1] > tank[1];
+            if !over_the_top {
+                deepest = deepest.max(past);
+            }
             assert!(
-                inside,
-                "{}: t = {}: fluid particle at {p:?}",
+                p[1] > -margin && (over_the_top || past < margin),
+                "{}: t = {}: fluid particle at {p:?}, {past} m past an inner face",
                 dir.display(),
                 e.time
             );
-            assert!(p.iter().all(|c| c.is_finite()));
         }
         assert!(f.pressure.iter().all(|p| p.is_finite()));
     }
+    deepest
 }
 
 const PAPER: &str = "cases/dam_break_paper.toml";
@@ -125,7 +136,8 @@ fn variant(weight: &str, reduction: bool) -> (f64, f64) {
     }
     let dir = run(&name, &args);
     assert_all_converged(&dir);
-    assert_none_lost(&dir, &PAPER_TANK, L0);
+    let deepest = assert_none_lost(&dir, &PAPER_TANK, L0, 2.0 * L0);
+    println!("{name}: deepest into a wall {deepest:.4} m");
     let f = front(&dir);
     assert!((f.last().unwrap().0 - 1.0 * (2.0f64 * 9.81 / 0.324).sqrt()).abs() < 1e-6);
     // Martin & Moyce up to Z = 3.89 (T = 3.11, t = 0.40 s), before the front meets the wall.
@@ -201,7 +213,7 @@ fn hydrostatic_pressure_is_reached() {
 fn dam_break_3d_front_tracks_the_2d_one() {
     let d3 = run("3d", &["cases/dam_break_3d.toml"]);
     assert_all_converged(&d3);
-    assert_none_lost(&d3, &[1.296, 0.66, 0.096], L0);
+    assert_none_lost(&d3, &[1.296, 0.66, 0.096], L0, 2.0 * L0);
     let fluid = read_vtu(&d3.join("particles_00000.vtu")).unwrap().len();
     assert!(fluid >= 10_000, "{fluid} fluid particles");
     let d2 = run("2d-for-3d", &[PAPER, "--end-time", "0.3"]);
