@@ -80,6 +80,15 @@ impl Probes {
         }
         Ok(Probes { names, index, id })
     }
+
+    /// (id, index) of each probe's particle, as the recorder follows them.
+    fn tracked(&self) -> Vec<(u32, usize)> {
+        self.id
+            .iter()
+            .copied()
+            .zip(self.index.iter().copied())
+            .collect()
+    }
 }
 
 /// The dam-break leading edge: the largest x of a fluid particle, measured from the upstream
@@ -194,12 +203,7 @@ impl Recorder {
             probes: CsvHistory::create(&d.join("probes.csv"), &Self::probe_header(probes))?,
             front: CsvHistory::create(&d.join("front.csv"), &FRONT_HEADER)?,
             pvd: Pvd::new(&d.join(PVD_FILE)),
-            probe: probes
-                .id
-                .iter()
-                .copied()
-                .zip(probes.index.iter().copied())
-                .collect(),
+            probe: probes.tracked(),
             a,
             t_scale,
             output_counter: 0,
@@ -236,12 +240,7 @@ impl Recorder {
             probes: reopen("probes.csv", &Self::probe_header(probes))?,
             front: reopen("front.csv", &FRONT_HEADER)?,
             pvd,
-            probe: probes
-                .id
-                .iter()
-                .copied()
-                .zip(probes.index.iter().copied())
-                .collect(),
+            probe: probes.tracked(),
             a,
             t_scale,
             output_counter: checkpoint.output_counter,

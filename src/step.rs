@@ -358,16 +358,7 @@ impl<const D: usize> Simulation<D> {
         self.check(&u, &r, &pressure, step, time)?;
 
         // Commit: the new state replaces the old only now that every check passed.
-        let report = StepReport {
-            dt,
-            u_max: 0.0,
-            n_fluid: self.particles.count(Kind::Fluid),
-            unknowns: ppe.particle.len(),
-            collisions,
-            guarded: ppe.guarded,
-            solve,
-            spilled: Vec::new(),
-        };
+        let (unknowns, guarded) = (ppe.particle.len(), ppe.guarded);
         self.particles.velocity = u;
         self.particles.position = r;
         self.particles.pressure = pressure;
@@ -377,10 +368,14 @@ impl<const D: usize> Simulation<D> {
         self.step += 1;
         let spilled = self.remove_spilled();
         Ok(StepReport {
+            dt,
+            solve,
             u_max: timestep::max_fluid_speed(&self.particles),
             n_fluid: self.particles.count(Kind::Fluid),
+            unknowns,
+            collisions,
+            guarded,
             spilled,
-            ..report
         })
     }
 
