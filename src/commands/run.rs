@@ -50,6 +50,10 @@ pub struct RunArgs {
     /// Simulated time between checkpoints, s.
     #[arg(long, value_name = "S", default_value_t = 0.1)]
     checkpoint_interval: f64,
+    /// Stop after N steps (from the start, or from the checkpoint resumed from), with a
+    /// checkpoint to continue from: for profiling and solver comparisons.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    max_steps: Option<u64>,
     /// Wall-clock seconds between checkpoints.
     #[arg(long, value_name = "S", default_value_t = 300.0)]
     checkpoint_wall_interval: f64,
@@ -186,8 +190,9 @@ fn run_case<const D: usize>(
     let end = case.run.end_time;
     let stop_flag = Arc::clone(&stop);
     let signal_seen = Arc::clone(&signal);
+    let last_step = args.max_steps.map(|n| sim.step + n);
     let result = run_to(case, &mut sim, &mut solver, end, &mut rec, &stop, |s, r| {
-        if signal_seen.load(Ordering::SeqCst) != 0 {
+        if signal_seen.load(Ordering::SeqCst) != 0 || last_step.is_some_and(|n| s.step >= n) {
             stop_flag.store(true, Ordering::SeqCst);
         }
         bar.set_position((s.time * 1e6) as u64);
@@ -220,14 +225,19 @@ fn run_case<const D: usize>(
     for (k, v) in sim.timers.entries() {
         *record.phase_seconds.entry(k.to_string()).or_insert(0.0) += v;
     }
+    let sig = signal.load(Ordering::SeqCst) as u8;
     let (status, code) = match &result {
-        Ok(s) if s.interrupted => {
-            let sig = signal.load(Ordering::SeqCst) as u8;
-            (RunStatus::Interrupted, ExitCode::from(128 + sig))
-        }
+        Ok(s) if s.interrupted && sig != 0 => (RunStatus::Interrupted, ExitCode::from(128 + sig)),
+        Ok(s) if s.interrupted => (RunStatus::StepLimit, ExitCode::SUCCESS),
         Ok(_) => (RunStatus::Finished, ExitCode::SUCCESS),
-        Err(_) => (RunStatus::Failed, ExitCode::FAILURE),
+        Err(e) => {
+            record.error = Some(e.to_string());
+            (RunStatus::Failed, ExitCode::FAILURE)
+        }
     };
+    if status != RunStatus::Failed {
+        record.error = None;
+    }
     record.finish(status);
     record.write(&dir.join(RUN_JSON))?;
 
@@ -247,7 +257,9 @@ fn run_case<const D: usize>(
                 for (name, secs) in s.timers.entries() {
                     out += &format!("  {name:<18} {secs:9.3} s\n");
                 }
-                if s.interrupted {
+                if status == RunStatus::StepLimit {
+                    out += "stopped after --max-steps: a checkpoint was written; continue with --resume\n";
+                } else if s.interrupted {
                     out += "interrupted: a checkpoint was written; continue with --resume\n";
                 }
                 super::print(petsc, &out)?;

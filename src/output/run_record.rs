@@ -20,8 +20,12 @@ pub enum RunStatus {
     Finished,
     /// The run was stopped by a signal after writing a checkpoint.
     Interrupted,
-    /// The run stopped on an error.
+    /// The run stopped on an error (see [`RunRecord::error`]).
     Failed,
+    /// The run stopped after the number of steps it was given (`mps run --max-steps`), with a
+    /// checkpoint to go on from.
+    #[serde(rename = "step_limit")]
+    StepLimit,
 }
 
 /// The contents of `run.json`.
@@ -52,6 +56,9 @@ pub struct RunRecord {
     pub resumed_from: Vec<String>,
     /// The case as resolved, with every default filled in.
     pub case: serde_json::Value,
+    /// Why the run failed (status `failed`): the error as reported, with the step and time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 impl RunRecord {
@@ -71,6 +78,7 @@ impl RunRecord {
             petsc_options,
             resumed_from: Vec::new(),
             case,
+            error: None,
         }
     }
 
