@@ -803,6 +803,22 @@ impl Case {
         Ok(())
     }
 
+    /// Changes the particle spacing (the studies' resolutions), every other length staying in
+    /// metres: the particle counts follow. The case is validated again at the new spacing
+    /// (blocks must still hold at least one particle).
+    pub fn set_l0(&mut self, l0: f64) -> Result<(), CaseError> {
+        let mut table: toml::Table = self.to_toml().parse().expect("to_toml writes TOML");
+        let numerics = table
+            .get_mut("numerics")
+            .and_then(toml::Value::as_table_mut)
+            .expect("a case has [numerics]");
+        numerics.insert("l0".into(), toml::Value::Float(l0));
+        let mut case = Case::from_toml(&toml::to_string(&table).expect("TOML"), &self.file)?;
+        case.name.clone_from(&self.name);
+        *self = case;
+        Ok(())
+    }
+
     /// The variant's label, e.g. `log+reduction`.
     pub fn variant(&self) -> String {
         format!(

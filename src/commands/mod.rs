@@ -5,6 +5,7 @@ mod check;
 mod info;
 mod poisson;
 mod run;
+mod study;
 mod surface;
 
 use std::io::Write;
@@ -47,6 +48,11 @@ enum Command {
     Surface(surface::SurfaceArgs),
     /// Render the POV-Ray scenes of `mps surface` to PNG with Debian's povray.
     Render(surface::RenderArgs),
+    /// The studies: `mps study paper` (the paper's six variants, its figures and a report) and
+    /// `mps study solvers CASE` (PETSc solvers compared across resolutions). PETSc options given
+    /// here go to every run.
+    #[command(after_help = PETSC_HELP)]
+    Study(study::StudyArgs),
 }
 
 /// Initialises PETSc with `petsc_args`, runs the subcommand, warns about unused options.
@@ -59,6 +65,8 @@ pub fn run(cli: Cli, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
         Command::Check(args) => check::run(&petsc, args),
         Command::Surface(args) => surface::surface(&petsc, args),
         Command::Render(args) => surface::render(&petsc, args),
+        // The study's runs use the PETSc options, not this process.
+        Command::Study(args) => return study::run(&petsc, args, petsc_args),
     };
     match result {
         Ok(code) => {

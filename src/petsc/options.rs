@@ -6,7 +6,9 @@
 //!
 //! * everything after a bare `--` is PETSc's (the `--` itself is dropped);
 //! * a word with one dash, a letter after it and at least three characters (`-ksp_type`,
-//!   `-log_view`) is a PETSc option; `-v`, `-h` and `--n` stay with clap;
+//!   `-log_view`) is a PETSc option; `-v`, `-h` and `--n` stay with clap, and so does a word
+//!   with a space in it (no option name has one: `--solver "-ksp_type cg -pc_type icc"` gives
+//!   clap the whole string);
 //! * the word after a PETSc option is its value when it does not start with `-` (or is a
 //!   number such as `-1` or `-1e-3`), except after a *switch* (`-ksp_monitor`, `-ksp_view`,
 //!   `-log_view`, ...: names ending in `_view`, `_monitor`, `_converged_reason`, ... that are
@@ -35,6 +37,11 @@ pub struct SplitArgs {
 /// let s = split_args(argv.iter().map(|s| s.to_string()));
 /// assert_eq!(s.clap, ["mps", "poisson", "--n", "300", "-v"]);
 /// assert_eq!(s.petsc, ["-ksp_type", "cg", "-ksp_monitor"]);
+/// // A whole option string as the value of a program option stays with clap.
+/// let argv = ["mps", "study", "solvers", "c.toml", "--solver", "-ksp_type cg -pc_type icc", "-ksp_rtol", "1e-10"];
+/// let s = split_args(argv.iter().map(|s| s.to_string()));
+/// assert_eq!(s.clap, ["mps", "study", "solvers", "c.toml", "--solver", "-ksp_type cg -pc_type icc"]);
+/// assert_eq!(s.petsc, ["-ksp_rtol", "1e-10"]);
 /// ```
 pub fn split_args<I: IntoIterator<Item = String>>(args: I) -> SplitArgs {
     let mut out = SplitArgs::default();
@@ -64,10 +71,13 @@ pub fn split_args<I: IntoIterator<Item = String>>(args: I) -> SplitArgs {
     out
 }
 
-/// `-name` with a letter after the single dash and at least three characters.
+/// `-name` with a letter after the single dash, at least three characters and no white space.
 fn is_petsc_option(word: &str) -> bool {
     let b = word.as_bytes();
-    b.len() >= 3 && b[0] == b'-' && b[1].is_ascii_alphabetic()
+    b.len() >= 3
+        && b[0] == b'-'
+        && b[1].is_ascii_alphabetic()
+        && !b.iter().any(u8::is_ascii_whitespace)
 }
 
 fn is_number(word: &str) -> bool {

@@ -1,0 +1,110 @@
+//! The studies: the paper's comparison of weight functions and of the influence-radius
+//! reduction ([`paper`]), and comparisons of PETSc's solvers on the pressure equation
+//! ([`solvers`]). Both read what ordinary runs leave in their folders (`run.json`, the CSV
+//! histories, the particle files) and turn it into tables, figures and a report; the runs
+//! themselves are made by `mps study`, one `mps run` process per run.
+
+pub mod history;
+pub mod paper;
+pub mod solvers;
+
+use std::path::{Path, PathBuf};
+
+use crate::output::{write_atomic_bytes, OutputError};
+use crate::plot::PlotError;
+
+/// Why a study could not read its runs or write its results.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file is not what a run writes.
+    #[error("{path}: {what}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+    /// An option of the study is not valid.
+    #[error("{option} `{value}`: {allowed}")]
+    Option {
+        /// The option.
+        option: String,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// A result file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// A run's record could not be read.
+    #[error("{path}: {source}")]
+    Record {
+        /// The record.
+        path: PathBuf,
+        /// Why.
+        source: OutputError,
+    },
+    /// A free-surface render failed.
+    #[error(transparent)]
+    Surface(#[from] crate::surface::SurfaceError),
+}
+
+/// Writes text atomically.
+fn write_text(path: &Path, text: &str) -> Result<(), StudyError> {
+    Ok(write_atomic_bytes(path, text.as_bytes())?)
+}
+
+/// A number for a table: fixed decimals, or "–" for none.
+fn cell(x: Option<f64>, decimals: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.decimals$}"),
+        _ => "–".into(),
+    }
+}
+
+/// A number for a CSV file: shortest round-trip form, or empty for none.
+fn csv_number(x: Option<f64>) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v}"),
+        _ => String::new(),
+    }
+}
+
+/// Whether `program` is on PATH (as a file).
+pub fn on_path(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
+}
+
+/// A Markdown table from a header and rows.
+fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = format!("| {} |\n|", header.join(" | "));
+    for _ in header {
+        s += "---|";
+    }
+    s.push('\n');
+    for r in rows {
+        s += &format!("| {} |\n", r.join(" | "));
+    }
+    s
+}
+
+/// The path of `file` relative to `base` when it is inside it (for links in a report).
+fn relative(file: &Path, base: &Path) -> String {
+    file.strip_prefix(base)
+        .unwrap_or(file)
+        .to_string_lossy()
+        .replace('\\', "/")
+}

@@ -1,0 +1,374 @@
+//! `mps study paper` and `mps study solvers` in their reduced (`--quick`) form: every file is
+//! written, the tables are complete, the figures have the size asked for and show something;
+//! and their bad input.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const MPS: &str = env!("CARGO_BIN_EXE_mps");
+const W: u32 = 640;
+const H: u32 = 480;
+
+fn mps(args: &[&str]) -> Output {
+    Command::new(MPS)
+        .args(args)
+        .env_remove("PETSC_OPTIONS")
+        .output()
+        .expect("run mps")
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("study-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Decodes a PNG; checks its size and that it is not blank: at least 2% of its pixels differ
+/// from the background (white), in at least 8 colours.
+fn check_png(path: &Path) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap_or_else(|e| panic!("{} is not a PNG: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(
+        (info.width, info.height),
+        (W, H),
+        "{}: size {}×{}",
+        path.display(),
+        info.width,
+        info.height
+    );
+    let channels = info.color_type.samples();
+    let pixels: Vec<&[u8]> = buf[..info.buffer_size()].chunks(channels).collect();
+    let background = pixels.iter().filter(|p| p[..3] == [255, 255, 255]).count();
+    let drawn = pixels.len() - background;
+    let colours: HashSet<&[u8]> = pixels.iter().map(|p| &p[..3]).collect();
+    assert!(
+        drawn as f64 > 0.02 * pixels.len() as f64 && colours.len() >= 8,
+        "{} looks blank: {drawn} of {} pixels drawn, {} colours",
+        path.display(),
+        pixels.len(),
+        colours.len()
+    );
+}
+
+/// The fields of a CSV line (RFC 4180 quoting: `"a, b"`, `""` for a quote).
+fn fields(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                out.last_mut().unwrap().push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(String::new()),
+            (c, _) => out.last_mut().unwrap().push(c),
+        }
+    }
+    out
+}
+
+/// Rows of a CSV file: the header's names, then every row with as many fields.
+fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = t.lines();
+    let header = fields(lines.next().unwrap());
+    let rows: Vec<Vec<String>> = lines.map(fields).collect();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), header.len(), "{} row {}", path.display(), i + 1);
+    }
+    (header, rows)
+}
+
+/// The rows of the first Markdown table after `heading`.
+fn md_table(md: &str, heading: &str) -> Vec<Vec<String>> {
+    let at = md.find(heading).unwrap_or_else(|| panic!("no `{heading}`"));
+    md[at..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .skip(2)
+        .map(|l| {
+            l.trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().to_owned())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
+    let d = dir("paper");
+    let o = mps(&[
+        "study",
+        "paper",
+        "--quick",
+        "--out",
+        d.to_str().unwrap(),
+        "--width",
+        &W.to_string(),
+        "--height",
+        &H.to_string(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let variants = [
+        "standard-no-reduction",
+        "log-no-reduction",
+        "kondo-koshizuka-no-reduction",
+        "standard-reduction",
+        "log-reduction",
+        "kondo-koshizuka-reduction",
+    ];
+    let fig = d.join("figures");
+    for v in variants {
+        for t in ["0.25", "0.50"] {
+            check_png(&fig.join(format!("snapshot_{v}_t{t}.png")));
+        }
+        check_png(&fig.join(format!("pressure_{v}.png")));
+    }
+    check_png(&fig.join("pressure_overlay.png"));
+    check_png(&fig.join("front.png"));
+    let povray = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("povray").is_file()));
+    if povray {
+        for t in ["0.25", "0.50"] {
+            check_png(&fig.join(format!("surface_t{t}.png")));
+        }
+    }
+
+    // The summary: one complete row per variant, every run finished, fronts measured.
+    let (header, rows) = csv(&d.join("summary.csv"));
+    assert_eq!(header.len(), 14);
+    assert_eq!(rows.len(), 6);
+    for (r, v) in rows.iter().zip(variants) {
+        assert_eq!(r[0], v);
+        assert_eq!(r[3], "finished", "{r:?}");
+        for (h, c) in header.iter().zip(r) {
+            assert!(!c.is_empty(), "{v}: `{h}` is empty");
+        }
+        let rms: f64 = r[6].parse().unwrap();
+        let shifted: f64 = r[7].parse().unwrap();
+        // Even the coarse runs follow Martin & Moyce to within half a column width, and run
+        // ahead of them (the shift helps).
+        assert!(
+            rms < 0.5 && shifted < rms,
+            "{v}: front RMS {rms}, shifted {shifted}"
+        );
+        let (mean, max): (f64, f64) = (r[11].parse().unwrap(), r[12].parse().unwrap());
+        assert!(mean >= 1.0 && max >= mean, "{v}: KSP {mean} {max}");
+    }
+    // The histories on their 1 ms grid: time, then two probes per variant, to the end time.
+    let (header, rows) = csv(&d.join("pressure_histories.csv"));
+    assert_eq!(header.len(), 1 + 2 * 6);
+    assert_eq!(rows.len(), 501);
+    let (header, rows) = csv(&d.join("front.csv"));
+    assert_eq!(header.len(), 2 + 6);
+    assert!(rows.iter().skip(1).all(|r| r.iter().all(|c| !c.is_empty())));
+
+    // The report: its table complete, every figure it links there, the conclusions weighed.
+    let md = std::fs::read_to_string(d.join("report.md")).unwrap();
+    let table = md_table(&md, "## The six variants");
+    assert_eq!(table.len(), 6);
+    for r in &table {
+        assert_eq!(r.len(), 10, "{r:?}");
+        assert!(r.iter().all(|c| !c.is_empty() && c != "–"), "{r:?}");
+    }
+    for link in md.split("](").skip(1) {
+        let target = &link[..link.find(')').unwrap()];
+        assert!(
+            d.join(target).is_file(),
+            "the report links {target}, not there"
+        );
+    }
+    for k in 1..=5 {
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(&format!("{k}. *")))
+            .unwrap_or_else(|| panic!("conclusion ({k}) is not weighed"));
+        assert!(
+            [
+                "Supported",
+                "Partly supported",
+                "Not supported",
+                "judgement",
+                "Not assessed"
+            ]
+            .iter()
+            .any(|v| line.contains(v)),
+            "{line}"
+        );
+    }
+
+    // Another study into the same folder is refused (nothing overwritten)...
+    let before = std::fs::read(d.join("report.md")).unwrap();
+    let o = mps(&["study", "paper", "--quick", "--out", d.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("--overwrite"), "{}", text(&o));
+    assert_eq!(std::fs::read(d.join("report.md")).unwrap(), before);
+    // ...and --no-run redoes the analysis from the runs there, to the same table.
+    let o = mps(&[
+        "study",
+        "paper",
+        "--quick",
+        "--no-run",
+        "--out",
+        d.to_str().unwrap(),
+        "--width",
+        &W.to_string(),
+        "--height",
+        &H.to_string(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let again = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert_eq!(md_table(&again, "## The six variants"), table);
+}
+
+#[test]
+fn the_quick_solver_study_tabulates_every_solver_and_reports_a_failure() {
+    let d = dir("solvers");
+    let mut args = vec![
+        "study",
+        "solvers",
+        "cases/dam_break_paper.toml",
+        "--quick",
+        "--out",
+        d.to_str().unwrap(),
+        "--width",
+        "640",
+        "--height",
+        "480",
+    ];
+    let solvers = [
+        "-ksp_type cg -pc_type icc",
+        "-ksp_type cg -pc_type hypre",
+        "-ksp_type cg -pc_type gamg",
+        "-ksp_type cg -pc_type jacobi",
+        "-ksp_type gmres -pc_type ilu",
+        // Two iterations are not enough: this one must fail, with PETSc's reason.
+        "-ksp_type cg -pc_type jacobi -ksp_max_it 2",
+    ];
+    for s in &solvers {
+        args.extend(["--solver", s]);
+    }
+    let o = mps(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["iterations.png", "time_per_step.png", "wall_per_step.png"] {
+        check_png(&d.join("figures").join(f));
+    }
+    let (header, rows) = csv(&d.join("results.csv"));
+    assert_eq!(header.len(), 14);
+    // Two resolutions (1.5 l0 and l0), every solver at each.
+    assert_eq!(rows.len(), 2 * solvers.len());
+    let unknowns = |r: &Vec<String>| r[3].parse::<f64>().unwrap();
+    for r in &rows {
+        let failing = r[1].contains("-ksp_max_it 2");
+        if failing {
+            assert_eq!(r[12], "failed", "{r:?}");
+            assert!(r[13].contains("DIVERGED_ITS"), "{r:?}");
+        } else {
+            assert_eq!(r[12], "ok", "{r:?}");
+            assert_eq!(r[4], "10", "{r:?}: steps");
+            for (h, c) in header.iter().zip(r).take(12) {
+                assert!(!c.is_empty(), "{r:?}: `{h}` is empty");
+            }
+        }
+    }
+    // The finer resolution has about (1.5)² as many unknowns, and every preconditioner but
+    // AMG needs more iterations there.
+    let coarse = &rows[..solvers.len()];
+    let fine = &rows[solvers.len()..];
+    let ratio = unknowns(&fine[0]) / unknowns(&coarse[0]);
+    assert!((1.8..2.6).contains(&ratio), "unknowns ratio {ratio}");
+    let its = |r: &Vec<String>| r[5].parse::<f64>().unwrap();
+    for k in [0, 3, 4] {
+        assert!(
+            its(&fine[k]) > its(&coarse[k]),
+            "{:?} {:?}",
+            fine[k],
+            coarse[k]
+        );
+    }
+    // BoomerAMG needs the fewest iterations, plain Jacobi the most (of those that converge).
+    for r in [coarse, fine] {
+        let ok: Vec<f64> = r[..5].iter().map(its).collect();
+        assert!(
+            ok[1] < ok.iter().copied().fold(f64::MAX, f64::min) + 1e-9,
+            "{ok:?}"
+        );
+        assert!(
+            ok[3] >= ok.iter().copied().fold(0.0, f64::max) - 1e-9,
+            "{ok:?}"
+        );
+    }
+    let md = std::fs::read_to_string(d.join("results.md")).unwrap();
+    for heading in ["## l0 = 0.018 m", "## l0 = 0.012 m"] {
+        let t = md_table(&md, heading);
+        assert_eq!(t.len(), solvers.len(), "{heading}");
+        assert!(t
+            .iter()
+            .all(|r| r.len() == 11 && r.iter().all(|c| !c.is_empty())));
+        assert!(t[5][10].starts_with("failed") && t[5][10].contains("DIVERGED_ITS"));
+    }
+}
+
+#[test]
+fn bad_study_options_are_refused_before_anything_runs() {
+    let d = dir("bad");
+    for (args, needle) in [
+        (
+            vec!["--solver", "cg icc"],
+            "--solver `cg icc`: PETSc options, each starting with `-`",
+        ),
+        (vec!["--resolutions", "l0,l0/0"], "--resolutions `l0/0`"),
+        (vec!["--resolutions", "fine"], "--resolutions `fine`"),
+        (vec!["--start-time=-1"], "--start-time `-1`"),
+    ] {
+        let mut a = vec![
+            "study",
+            "solvers",
+            "cases/dam_break_paper.toml",
+            "--out",
+            d.to_str().unwrap(),
+        ];
+        a.extend(args.iter().copied());
+        let o = mps(&a);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(needle), "{args:?}: {}", text(&o));
+        assert!(!d.exists(), "{args:?}: the study folder was made");
+    }
+    let o = mps(&[
+        "study",
+        "paper",
+        "--case",
+        "cases/nonexistent.toml",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("cases/nonexistent.toml"), "{}", text(&o));
+    let o = mps(&[
+        "study",
+        "paper",
+        "--case",
+        "cases/dam_break_3d.toml",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!d.exists());
+}
