@@ -91,6 +91,13 @@ pub struct Physics {
     pub gravity: Vec<f64>,
 }
 
+impl Physics {
+    /// |g|, m/s².
+    pub fn g(&self) -> f64 {
+        self.gravity.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
+}
+
 /// Influence radius of each operator, in units of l0.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Radii {

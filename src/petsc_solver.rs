@@ -13,7 +13,7 @@ use std::time::Instant;
 pub struct PetscPressureSolver<'p> {
     petsc: &'p Petsc,
     ksp: Ksp<'p>,
-    /// Rows of the last matrix: a KSP keeps its sizes until it is reset.
+    /// Rows of the last matrix (`None` before the first solve).
     rows: Option<usize>,
 }
 
@@ -74,8 +74,13 @@ impl PressureSolver for PetscPressureSolver<'_> {
         let mut m = Matrix::from_csr(self.petsc, a)?;
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
-        if self.rows.is_some_and(|r| r != a.global_rows) {
-            self.ksp.reset()?;
+        // Each step's matrix is new, with its own sparsity (and often size). A KSP keeps its
+        // sizes until reset, and preconditioners with inner solvers keep more: GAMG's coarse
+        // solvers keep their sizes even through KSPReset and fail on the next step ("Cannot
+        // change local size of Amat after use"). So the KSP is made afresh from the options
+        // each step; its preconditioner would be rebuilt from nothing anyway.
+        if self.rows.is_some() {
+            self.ksp = Ksp::new(self.petsc)?;
         }
         self.rows = Some(a.global_rows);
         self.ksp.set_operators(&m)?;

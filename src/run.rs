@@ -178,13 +178,7 @@ impl Recorder {
     }
 
     fn scales(case: &Case) -> (f64, f64) {
-        let g: f64 = case
-            .physics
-            .gravity
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt();
+        let g = case.physics.g();
         let a = case.geometry.fluid[0];
         (a, (2.0 * g / a).sqrt())
     }

@@ -269,3 +269,43 @@ fn help_needs_no_petsc_and_mentions_its_options() {
     assert!(run.stdout.contains("--n"));
     assert!(run.stdout.contains("PETSC_OPTIONS"));
 }
+
+/// Every preconditioner of the solver study solves a dam break step after step: each step's
+/// matrix has its own sparsity and size, and a preconditioner that keeps state between solves
+/// (GAMG's coarse grids) must not trip over it.
+#[test]
+fn every_preconditioner_survives_the_changing_matrix_of_a_run() {
+    let base = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-every-pc");
+    for opts in [
+        "-ksp_type cg -pc_type icc",
+        "-ksp_type cg -pc_type hypre",
+        "-ksp_type cg -pc_type gamg",
+        "-ksp_type cg -pc_type ml",
+        "-ksp_type cg -pc_type jacobi",
+        "-ksp_type gmres -pc_type ilu",
+    ] {
+        let out = base.join(opts.replace([' ', '-'], "_"));
+        let _ = std::fs::remove_dir_all(&out);
+        let mut args = vec![
+            "run",
+            "cases/dam_break_paper.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--max-steps",
+            "60",
+            "-q",
+        ];
+        args.extend(opts.split(' '));
+        let r = mps(&args);
+        assert!(r.output.status.success(), "{opts}: {}", r.stderr);
+        let steps = std::fs::read_to_string(out.join("steps.csv")).unwrap();
+        let rows: Vec<&str> = steps.lines().skip(1).collect();
+        assert_eq!(rows.len(), 60, "{opts}");
+        // The neighbours change every step, and by step 47 the unknowns too (a particle
+        // crosses the free-surface threshold): both are what the test is about.
+        let unknowns: std::collections::HashSet<&str> =
+            rows.iter().map(|r| r.split(',').nth(8).unwrap()).collect();
+        assert!(unknowns.len() > 1, "{opts}: the size never changed");
+        assert!(rows.iter().all(|r| r.contains("CONVERGED")), "{opts}");
+    }
+}

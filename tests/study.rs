@@ -2,34 +2,27 @@
 //! written, the tables are complete, the figures have the size asked for and show something;
 //! and their bad input.
 
+mod common;
+
+use common::{mps, text};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const MPS: &str = env!("CARGO_BIN_EXE_mps");
 const W: u32 = 640;
 const H: u32 = 480;
 
-fn mps(args: &[&str]) -> Output {
-    Command::new(MPS)
-        .args(args)
-        .env_remove("PETSC_OPTIONS")
-        .output()
-        .expect("run mps")
-}
-
 fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("study-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::fresh_dir("study", name)
 }
 
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+/// `mps study paper --quick` into `d` at the test's figure size, with `extra` arguments.
+fn quick_paper(d: &Path, extra: &[&str]) -> Output {
+    let (w, h) = (W.to_string(), H.to_string());
+    let mut a = vec!["study", "paper", "--quick", "--out", d.to_str().unwrap()];
+    a.extend(["--width", &w, "--height", &h]);
+    a.extend(extra);
+    mps(&a)
 }
 
 /// Decodes a PNG; checks its size and that it is not blank: at least 2% of its pixels differ
@@ -114,17 +107,7 @@ fn md_table(md: &str, heading: &str) -> Vec<Vec<String>> {
 #[test]
 fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
     let d = dir("paper");
-    let o = mps(&[
-        "study",
-        "paper",
-        "--quick",
-        "--out",
-        d.to_str().unwrap(),
-        "--width",
-        &W.to_string(),
-        "--height",
-        &H.to_string(),
-    ]);
+    let o = quick_paper(&d, &[]);
     assert!(o.status.success(), "{}", text(&o));
     let variants = [
         "standard-no-reduction",
@@ -153,7 +136,7 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
 
     // The summary: one complete row per variant, every run finished, fronts measured.
     let (header, rows) = csv(&d.join("summary.csv"));
-    assert_eq!(header.len(), 14);
+    assert_eq!(header.len(), 15);
     assert_eq!(rows.len(), 6);
     for (r, v) in rows.iter().zip(variants) {
         assert_eq!(r[0], v);
@@ -169,7 +152,7 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
             rms < 0.5 && shifted < rms,
             "{v}: front RMS {rms}, shifted {shifted}"
         );
-        let (mean, max): (f64, f64) = (r[11].parse().unwrap(), r[12].parse().unwrap());
+        let (mean, max): (f64, f64) = (r[12].parse().unwrap(), r[13].parse().unwrap());
         assert!(mean >= 1.0 && max >= mean, "{v}: KSP {mean} {max}");
     }
     // The histories on their 1 ms grid: time, then two probes per variant, to the end time.
@@ -185,7 +168,7 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
     let table = md_table(&md, "## The six variants");
     assert_eq!(table.len(), 6);
     for r in &table {
-        assert_eq!(r.len(), 10, "{r:?}");
+        assert_eq!(r.len(), 11, "{r:?}");
         assert!(r.iter().all(|c| !c.is_empty() && c != "–"), "{r:?}");
     }
     for link in md.split("](").skip(1) {
@@ -216,23 +199,12 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
 
     // Another study into the same folder is refused (nothing overwritten)...
     let before = std::fs::read(d.join("report.md")).unwrap();
-    let o = mps(&["study", "paper", "--quick", "--out", d.to_str().unwrap()]);
+    let o = quick_paper(&d, &[]);
     assert!(!o.status.success());
     assert!(text(&o).contains("--overwrite"), "{}", text(&o));
     assert_eq!(std::fs::read(d.join("report.md")).unwrap(), before);
     // ...and --no-run redoes the analysis from the runs there, to the same table.
-    let o = mps(&[
-        "study",
-        "paper",
-        "--quick",
-        "--no-run",
-        "--out",
-        d.to_str().unwrap(),
-        "--width",
-        &W.to_string(),
-        "--height",
-        &H.to_string(),
-    ]);
+    let o = quick_paper(&d, &["--no-run"]);
     assert!(o.status.success(), "{}", text(&o));
     let again = std::fs::read_to_string(d.join("report.md")).unwrap();
     assert_eq!(md_table(&again, "## The six variants"), table);

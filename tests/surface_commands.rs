@@ -1,22 +1,13 @@
 //! `mps surface` and `mps render` on a short dam break, and their bad input.
 
+mod common;
+
+use common::mps;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const MPS: &str = env!("CARGO_BIN_EXE_mps");
-
-fn mps(args: &[&str]) -> Output {
-    Command::new(MPS)
-        .args(args)
-        .env_remove("PETSC_OPTIONS")
-        .output()
-        .expect("run mps")
-}
+use std::process::Command;
 
 fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("surface-cmd-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::fresh_dir("surface-cmd", name)
 }
 
 fn short_run(name: &str) -> PathBuf {

@@ -13,7 +13,7 @@ use clap::{Args, Subcommand};
 use mps::case::Case;
 use mps::output::{self, RunRecord, RUN_JSON};
 use mps::petsc::Petsc;
-use mps::study::paper::{render_surfaces, Outcome, PaperStudy, Variant};
+use mps::study::paper::{render_surfaces, snapshot_times, Outcome, PaperStudy, Variant};
 use mps::study::solvers::{
     parse_resolutions, unique_slugs, SolverOutcome, SolverSpec, SolverStudy,
 };
@@ -100,7 +100,7 @@ pub struct SolverArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     steps: Option<u64>,
     /// Simulated time the measured steps start from (reached by a warm-up run with the default
-    /// solver), s [default: 0.2; with --quick 0.02].
+    /// solver), s [default: 0.1; with --quick 0.02].
     #[arg(long, value_name = "T")]
     start_time: Option<f64>,
 }
@@ -338,7 +338,8 @@ fn paper(petsc: &Petsc, args: &PaperArgs, petsc_args: &[String]) -> anyhow::Resu
         .map(|(v, e)| {
             let run = dir.join("runs").join(v.slug());
             let log = dir.join("logs").join(format!("{}.log", v.slug()));
-            Outcome::load(*v, &run).unwrap_or_else(|err| {
+            let times = snapshot_times(case.run.end_time);
+            Outcome::load(*v, &run, &times, case.numerics.l0).unwrap_or_else(|err| {
                 Outcome::failed(
                     *v,
                     &run,
@@ -457,7 +458,7 @@ fn solvers(petsc: &Petsc, args: &SolverArgs, petsc_args: &[String]) -> anyhow::R
             .clone()
             .unwrap_or_else(|| if quick { "1.5*l0,l0" } else { "l0,l0/2,l0/4" }.into());
         let l0s = parse_resolutions(&res, case.numerics.l0)?;
-        let start_time = args.start_time.unwrap_or(if quick { 0.02 } else { 0.2 });
+        let start_time = args.start_time.unwrap_or(if quick { 0.02 } else { 0.1 });
         if !(start_time.is_finite() && start_time >= 0.0) {
             return Err(StudyError::Option {
                 option: "--start-time".into(),

@@ -17,7 +17,9 @@ use std::path::{Path, PathBuf};
 use super::history::{grid, quantile, Signal, Table};
 use super::{cell, csv_number, markdown_table, relative, write_text, StudyError};
 use crate::case::Case;
-use crate::output::{read_vtu, Pvd, RunRecord, RunStatus, DUMMY, FLUID, PVD_FILE, RUN_JSON};
+use crate::output::{
+    read_vtu, Frame, Pvd, RunRecord, RunStatus, DUMMY, FLUID, PVD_FILE, RUN_JSON, WALL,
+};
 use crate::plot::{draw_line_plots, draw_particles, LinePlot, ParticlePlot, Series, Style};
 use crate::surface::{render_povray, surface_stem, write_frame_surface, FrameSurface};
 use crate::validation::{front_rms_error, MARTIN_MOYCE};
@@ -33,6 +35,14 @@ pub const FRONT_SHIFT: f64 = 0.175;
 pub const FRONT_Z_MAX: f64 = 3.89;
 /// Spacing of the resampled histories in `pressure_histories.csv` and `front.csv`, s.
 pub const CSV_INTERVAL: f64 = 0.001;
+
+/// The [`SNAPSHOT_TIMES`] a run to `end_time` reaches.
+pub fn snapshot_times(end_time: f64) -> Vec<f64> {
+    SNAPSHOT_TIMES
+        .into_iter()
+        .filter(|&t| t <= end_time + 1e-9)
+        .collect()
+}
 
 /// One of the paper's six variants.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -143,11 +153,19 @@ pub struct Outcome {
     pub noise: Vec<f64>,
     /// Peak of each probe's pressure smoothed over [`NOISE_WINDOW`], Pa.
     pub peak: Vec<f64>,
+    /// [`roughness`] of the pressure field, averaged over the snapshot times reached, Pa.
+    pub roughness: Option<f64>,
 }
 
 impl Outcome {
-    /// Reads a variant's run folder (`run.json`, `steps.csv`, `probes.csv`, `front.csv`).
-    pub fn load(variant: Variant, dir: &Path) -> Result<Outcome, StudyError> {
+    /// Reads a variant's run folder (`run.json`, `steps.csv`, `probes.csv`, `front.csv`, and
+    /// the particle files nearest `times` for the field's [`roughness`] at spacing `l0`).
+    pub fn load(
+        variant: Variant,
+        dir: &Path,
+        times: &[f64],
+        l0: f64,
+    ) -> Result<Outcome, StudyError> {
         let record_path = dir.join(RUN_JSON);
         let record = RunRecord::read(&record_path).map_err(|source| StudyError::Record {
             path: record_path,
@@ -176,7 +194,12 @@ impl Outcome {
             t: front_table.column("time")?,
             v: fz,
         };
+        let mut rough = Vec::new();
+        for (_, frame) in frames_near(dir, times)? {
+            rough.extend(roughness(&frame, l0));
+        }
         Ok(Outcome {
+            roughness: (!rough.is_empty()).then(|| rough.iter().sum::<f64>() / rough.len() as f64),
             variant,
             dir: dir.into(),
             status: record.status,
@@ -218,6 +241,7 @@ impl Outcome {
             front_rms_shifted: None,
             noise: Vec::new(),
             peak: Vec::new(),
+            roughness: None,
         }
     }
 
@@ -266,10 +290,7 @@ pub struct PaperStudy {
 impl PaperStudy {
     /// The snapshot times the runs reach.
     pub fn snapshot_times(&self) -> Vec<f64> {
-        SNAPSHOT_TIMES
-            .into_iter()
-            .filter(|&t| t <= self.case.run.end_time + 1e-9)
-            .collect()
+        snapshot_times(self.case.run.end_time)
     }
 
     /// Writes the figures, the CSV files, `summary.csv` and `report.md` into `dir`; returns
@@ -318,25 +339,7 @@ impl PaperStudy {
         // Every frame first: the scale is common to all of them.
         let mut frames = Vec::new();
         for o in &self.outcomes {
-            let Ok(pvd) = Pvd::read(&o.dir.join(PVD_FILE)) else {
-                continue;
-            };
-            for t in self.snapshot_times() {
-                // The frame nearest t, if the run got there (frames are a step or so after
-                // their output times).
-                let Some(e) = pvd
-                    .entries()
-                    .iter()
-                    .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
-                else {
-                    continue;
-                };
-                if (e.time - t).abs() > 0.5 * self.case.run.output_interval + 1e-3 {
-                    continue;
-                }
-                let path = o.dir.join(&e.file);
-                let frame =
-                    read_vtu(&path).map_err(|source| StudyError::Record { path, source })?;
+            for (t, frame) in frames_near(&o.dir, &self.snapshot_times())? {
                 frames.push((o.variant, t, frame));
             }
         }
@@ -593,7 +596,7 @@ impl PaperStudy {
         Ok(vec![png, path])
     }
 
-    const SUMMARY_HEADER: [&'static str; 14] = [
+    const SUMMARY_HEADER: [&'static str; 15] = [
         "variant",
         "weight",
         "reduction",
@@ -605,6 +608,7 @@ impl PaperStudy {
         "noise_probe1_pa",
         "noise_probe2_pa",
         "peak_probe1_pa",
+        "roughness_pa",
         "ksp_mean",
         "ksp_max",
         "wall_s",
@@ -626,6 +630,7 @@ impl PaperStudy {
                 csv_number(o.noise.first().copied()),
                 csv_number(o.noise.get(1).copied()),
                 csv_number(o.peak.first().copied()),
+                csv_number(o.roughness),
                 csv_number(Some(o.ksp_mean)),
                 csv_number(Some(o.ksp_max)),
                 csv_number(Some(o.wall_seconds)),
@@ -691,6 +696,7 @@ impl PaperStudy {
             "noise probe1 (Pa)",
             "noise probe2 (Pa)",
             "smoothed peak probe1 (Pa)",
+            "field roughness (Pa)",
             "KSP mean",
             "KSP max",
             "wall (s)",
@@ -707,6 +713,7 @@ impl PaperStudy {
                     cell(o.noise.first().copied(), 0),
                     cell(o.noise.get(1).copied(), 0),
                     cell(o.peak.first().copied(), 0),
+                    cell(o.roughness, 0),
                     cell(Some(o.ksp_mean), 1),
                     cell(Some(o.ksp_max), 0),
                     cell(Some(o.wall_seconds), 0),
@@ -725,11 +732,21 @@ impl PaperStudy {
              left out). It measures the step-to-step oscillation the paper calls spurious; the \
              physical signal (hydrostatic load, impact) is slower than the window and drops \
              out. **Smoothed peak**: the highest value of that moving average (the impact).\n\
+             - **Field roughness**: the irregularity of the pressure field the paper's Figs. 6 \
+             and 8 show, in space: the RMS over the fluid particles inside the fluid (not on \
+             the free surface) of the difference between a particle's pressure and the mean of \
+             its fluid and wall neighbours closer than 2.1 l0, averaged over the snapshots \
+             (t = {}). A hydrostatic field scores zero.\n\
              - **Probes**: `probe1` is the downstream wall's lowest wall particle, `probe2` the \
              upstream wall's (our reading of the paper's Fig. 5(b), which is not in its text).\n\
              - **KSP**: iterations per step of the pressure solve. **Wall**: the run's own wall \
              time ({} runs shared the machine's cores).\n",
             NOISE_WINDOW * 1e3,
+            self.snapshot_times()
+                .iter()
+                .map(|t| format!("{t} s"))
+                .collect::<Vec<_>>()
+                .join(" and "),
             self.jobs
         );
         let failed: Vec<&Outcome> = self
@@ -755,15 +772,8 @@ impl PaperStudy {
         s += &self.conclusions(renders);
 
         s += "\n## Figures\n\n";
-        let g = self
-            .case
-            .physics
-            .gravity
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt();
-        let rho_g_h = self.case.physics.density * g * self.case.geometry.fluid[1];
+        let rho_g_h =
+            self.case.physics.density * self.case.physics.g() * self.case.geometry.fluid[1];
         s += &format!(
             "### Particles and pressure (Figs. 6 and 8)\n\nOne colour scale for all twelve \
              snapshots: p from 0 to {top:.0} Pa, the 95th percentile of the fluid pressures in \
@@ -826,52 +836,71 @@ impl PaperStudy {
     /// The paper's conclusions (1) to (5), each weighed against our numbers.
     fn conclusions(&self, renders: &[Render]) -> String {
         let mut s = String::from("## The paper's conclusions against these numbers\n\n");
-        let noise = |w, r| self.outcome(w, r).and_then(Outcome::mean_noise);
-        // (1) The log weight's pressure is less irregular than the standard weight's.
-        let mut wins = 0;
-        let mut cmp = Vec::new();
-        for r in [false, true] {
-            if let (Some(std), Some(log)) = (noise(Weight::Standard, r), noise(Weight::Log, r)) {
-                if log < std {
-                    wins += 1;
+        // (1) and (2) are about the pressure: weighed by both measures, the probes' noise in
+        // time and the field's roughness in space.
+        type Measure = fn(&Outcome) -> Option<f64>;
+        let measures: [(&str, Measure); 2] = [
+            ("mean probe noise", Outcome::mean_noise),
+            ("field roughness", |o| o.roughness),
+        ];
+        let compare = |pairs: &[(String, Option<&Outcome>, Option<&Outcome>)]| {
+            // (what, better candidate, reference): counts where the candidate is lower.
+            let mut wins = 0;
+            let mut total = 0;
+            let mut text = Vec::new();
+            for (name, f) in measures {
+                let mut parts = Vec::new();
+                for (what, new, old) in pairs {
+                    if let (Some(a), Some(b)) = (new.and_then(f), old.and_then(f)) {
+                        total += 1;
+                        if a < b {
+                            wins += 1;
+                        }
+                        parts.push(format!(
+                            "{what} {a:.0} against {b:.0} Pa ({:+.0}%)",
+                            100.0 * (a / b - 1.0)
+                        ));
+                    }
                 }
-                cmp.push(format!(
-                    "{}: log {log:.0} Pa against standard {std:.0} Pa ({:+.0}%)",
-                    if r {
-                        "with the reduction"
-                    } else {
-                        "without it"
-                    },
-                    100.0 * (log / std - 1.0)
-                ));
+                if !parts.is_empty() {
+                    text.push(format!("{name}: {}", parts.join(", ")));
+                }
             }
-        }
+            (wins, total, text.join("; "))
+        };
+        let pairs: Vec<_> = [false, true]
+            .into_iter()
+            .map(|r| {
+                (
+                    format!("{} the reduction, log", if r { "with" } else { "without" }),
+                    self.outcome(Weight::Log, r),
+                    self.outcome(Weight::Standard, r),
+                )
+            })
+            .collect();
+        let (wins, total, text) = compare(&pairs);
         s += &format!(
             "1. *The standard weight gives irregular pressures; the logarithmic weight improves \
-             them slightly.* {} Mean probe noise {}.\n",
-            verdict(wins, cmp.len()),
-            cmp.join("; ")
+             them slightly.* {} Log against standard weight, {wins} of {total} comparisons \
+             lower: {text}.\n",
+            verdict(wins, total),
         );
-        // (2) The reduction improves the pressure.
-        let mut wins = 0;
-        let mut cmp = Vec::new();
-        for w in [Weight::Standard, Weight::Log, Weight::KondoKoshizuka] {
-            if let (Some(off), Some(on)) = (noise(w, false), noise(w, true)) {
-                if on < off {
-                    wins += 1;
-                }
-                cmp.push(format!(
-                    "{}: {on:.0} Pa with, {off:.0} Pa without ({:+.0}%)",
-                    w.name(),
-                    100.0 * (on / off - 1.0)
-                ));
-            }
-        }
+        let pairs: Vec<_> = [Weight::Standard, Weight::Log, Weight::KondoKoshizuka]
+            .into_iter()
+            .map(|w| {
+                (
+                    w.name().to_string(),
+                    self.outcome(w, true),
+                    self.outcome(w, false),
+                )
+            })
+            .collect();
+        let (wins, total, text) = compare(&pairs);
         s += &format!(
             "2. *The influence-radius reduction generally improves the pressure distribution.* \
-             {} Mean probe noise {}.\n",
-            verdict(wins, cmp.len()),
-            cmp.join("; ")
+             {} With against without the reduction, {wins} of {total} comparisons lower: \
+             {text}.\n",
+            verdict(wins, total),
         );
         // (3) Agreement with the experiment.
         let limit = 0.30;
@@ -949,6 +978,98 @@ impl PaperStudy {
         );
         s
     }
+}
+
+/// The particle files of the run in `dir` nearest each of `times` (those within half a second
+/// of a hundredth: frames fall a step or so after their output times), as (time asked, frame).
+/// A run without particle files has none.
+fn frames_near(dir: &Path, times: &[f64]) -> Result<Vec<(f64, Frame)>, StudyError> {
+    let Ok(pvd) = Pvd::read(&dir.join(PVD_FILE)) else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for &t in times {
+        let Some(e) = pvd
+            .entries()
+            .iter()
+            .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
+        else {
+            continue;
+        };
+        if (e.time - t).abs() > 0.005 {
+            continue;
+        }
+        let path = dir.join(&e.file);
+        let frame = read_vtu(&path).map_err(|source| StudyError::Record { path, source })?;
+        out.push((t, frame));
+    }
+    Ok(out)
+}
+
+/// The roughness of a pressure field: the RMS, over the fluid particles inside the fluid (not
+/// flagged free surface), of the difference between a particle's pressure and the mean
+/// pressure of its fluid and wall neighbours closer than 2.1 l0, Pa. A smooth field scores
+/// nearly zero (the mean of a linear field over a symmetric neighbourhood is its centre
+/// value); particle-to-particle scatter, the irregular pressure of the paper's Figs. 6 and 8,
+/// scores its size. `None` without interior fluid particles.
+///
+/// ```
+/// use mps::output::{Frame, FLUID};
+/// use mps::study::paper::roughness;
+/// let l0 = 0.01;
+/// let mut f = Frame::default();
+/// for i in 0..20 {
+///     for j in 0..20 {
+///         let y = j as f64 * l0;
+///         f.positions.push([i as f64 * l0, y, 0.0]);
+///         f.pressure.push(1000.0 * 9.81 * (0.2 - y));
+///         f.particle_type.push(FLUID);
+///         f.free_surface.push(i32::from(i < 2 || i > 17 || j < 2 || j > 17));
+///     }
+/// }
+/// // Hydrostatic: smooth.
+/// assert!(roughness(&f, l0).unwrap() < 1e-9);
+/// // ±100 Pa from particle to particle on top of it: rough, by about that much.
+/// for (k, p) in f.pressure.iter_mut().enumerate() {
+///     *p += if (k + k / 20) % 2 == 0 { 100.0 } else { -100.0 };
+/// }
+/// let r = roughness(&f, l0).unwrap();
+/// assert!(r > 100.0 && r < 200.0, "{r}");
+/// ```
+pub fn roughness(frame: &Frame, l0: f64) -> Option<f64> {
+    let reach = 2.1 * l0;
+    let cell = |p: &[f64; 3]| ((p[0] / reach).floor() as i64, (p[1] / reach).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, p) in frame.positions.iter().enumerate() {
+        if frame.particle_type[k] == FLUID || frame.particle_type[k] == WALL {
+            grid.entry(cell(p)).or_default().push(k);
+        }
+    }
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (i, p) in frame.positions.iter().enumerate() {
+        if frame.particle_type[i] != FLUID || frame.free_surface[i] != 0 {
+            continue;
+        }
+        let (cx, cy) = cell(p);
+        let (mut mean, mut m) = (0.0, 0usize);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &j in grid.get(&(cx + dx, cy + dy)).map_or(&[][..], Vec::as_slice) {
+                    let q = &frame.positions[j];
+                    let r2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+                    if j != i && r2 < reach * reach {
+                        mean += frame.pressure[j];
+                        m += 1;
+                    }
+                }
+            }
+        }
+        if m > 0 {
+            sum += (frame.pressure[i] - mean / m as f64).powi(2);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (sum / n as f64).sqrt())
 }
 
 /// The top of the snapshots' colour scale: the 95th percentile of the fluid pressures, rounded
