@@ -293,6 +293,49 @@ where
     Ok(())
 }
 
+/// A line of many points (a history of every step) reduced to what `columns` columns of pixels
+/// can show: per column its first, lowest, highest and last point, in order of x, so that
+/// every spike is still drawn to its full height. Points must be in order of x.
+///
+/// ```
+/// use mps::plot::decimate;
+/// let pts: Vec<(f64, f64)> = (0..10_000).map(|i| (i as f64, if i == 5_123 { 9.0 } else { 0.0 })).collect();
+/// let d = decimate(&pts, 100);
+/// assert!(d.len() <= 400);
+/// assert!(d.contains(&(5_123.0, 9.0)));
+/// assert_eq!(d.first(), pts.first());
+/// assert_eq!(d.last(), pts.last());
+/// ```
+pub fn decimate(points: &[(f64, f64)], columns: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 4 * columns.max(1) {
+        return points.to_vec();
+    }
+    let (x0, x1) = (points[0].0, points[points.len() - 1].0);
+    let width = (x1 - x0) / columns as f64;
+    let mut out = Vec::with_capacity(4 * columns);
+    let mut k = 0;
+    while k < points.len() {
+        let column = (((points[k].0 - x0) / width) as usize).min(columns - 1);
+        let mut end = k;
+        while end < points.len()
+            && (((points[end].0 - x0) / width) as usize).min(columns - 1) == column
+        {
+            end += 1;
+        }
+        let run = &points[k..end];
+        let lo = run.iter().enumerate().min_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|p| p.0);
+        let hi = run.iter().enumerate().max_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|p| p.0);
+        let mut keep = vec![0, run.len() - 1];
+        keep.extend(lo);
+        keep.extend(hi);
+        keep.sort_unstable();
+        keep.dedup();
+        out.extend(keep.into_iter().map(|i| run[i]));
+        k = end;
+    }
+    out
+}
+
 /// A tick label: no trailing zeros, no round-off digits; powers of ten for the very small.
 ///
 /// ```
@@ -484,6 +527,10 @@ fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>, png::Encod
         let mut enc = png::Encoder::new(&mut out, width, height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        // Figures are mostly flat colour: the best compression makes them several times
+        // smaller for little time.
+        enc.set_compression(png::Compression::Best);
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
         let mut w = enc.write_header()?;
         w.write_image_data(rgb)?;
     }

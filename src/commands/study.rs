@@ -13,7 +13,7 @@ use clap::{Args, Subcommand};
 use mps::case::Case;
 use mps::output::{self, RunRecord, RUN_JSON};
 use mps::petsc::Petsc;
-use mps::study::paper::{render_surfaces, snapshot_times, Outcome, PaperStudy, Variant};
+use mps::study::paper::{render_surfaces, Outcome, PaperStudy, Variant};
 use mps::study::solvers::{
     parse_resolutions, unique_slugs, SolverOutcome, SolverSpec, SolverStudy,
 };
@@ -338,8 +338,7 @@ fn paper(petsc: &Petsc, args: &PaperArgs, petsc_args: &[String]) -> anyhow::Resu
         .map(|(v, e)| {
             let run = dir.join("runs").join(v.slug());
             let log = dir.join("logs").join(format!("{}.log", v.slug()));
-            let times = snapshot_times(case.run.end_time);
-            Outcome::load(*v, &run, &times, case.numerics.l0).unwrap_or_else(|err| {
+            Outcome::load(*v, &run, case.numerics.l0).unwrap_or_else(|err| {
                 Outcome::failed(
                     *v,
                     &run,

@@ -153,19 +153,14 @@ pub struct Outcome {
     pub noise: Vec<f64>,
     /// Peak of each probe's pressure smoothed over [`NOISE_WINDOW`], Pa.
     pub peak: Vec<f64>,
-    /// [`roughness`] of the pressure field, averaged over the snapshot times reached, Pa.
+    /// [`roughness`] of the pressure field, averaged over the particle files after t = 0, Pa.
     pub roughness: Option<f64>,
 }
 
 impl Outcome {
     /// Reads a variant's run folder (`run.json`, `steps.csv`, `probes.csv`, `front.csv`, and
-    /// the particle files nearest `times` for the field's [`roughness`] at spacing `l0`).
-    pub fn load(
-        variant: Variant,
-        dir: &Path,
-        times: &[f64],
-        l0: f64,
-    ) -> Result<Outcome, StudyError> {
+    /// every particle file after t = 0 for the field's [`roughness`] at spacing `l0`).
+    pub fn load(variant: Variant, dir: &Path, l0: f64) -> Result<Outcome, StudyError> {
         let record_path = dir.join(RUN_JSON);
         let record = RunRecord::read(&record_path).map_err(|source| StudyError::Record {
             path: record_path,
@@ -195,8 +190,13 @@ impl Outcome {
             v: fz,
         };
         let mut rough = Vec::new();
-        for (_, frame) in frames_near(dir, times)? {
-            rough.extend(roughness(&frame, l0));
+        if let Ok(pvd) = Pvd::read(&dir.join(PVD_FILE)) {
+            for e in pvd.entries().iter().filter(|e| e.time > 0.0) {
+                let path = dir.join(&e.file);
+                let frame =
+                    read_vtu(&path).map_err(|source| StudyError::Record { path, source })?;
+                rough.extend(roughness(&frame, l0));
+            }
         }
         Ok(Outcome {
             roughness: (!rough.is_empty()).then(|| rough.iter().sum::<f64>() / rough.len() as f64),
@@ -735,18 +735,14 @@ impl PaperStudy {
              - **Field roughness**: the irregularity of the pressure field the paper's Figs. 6 \
              and 8 show, in space: the RMS over the fluid particles inside the fluid (not on \
              the free surface) of the difference between a particle's pressure and the mean of \
-             its fluid and wall neighbours closer than 2.1 l0, averaged over the snapshots \
-             (t = {}). A hydrostatic field scores zero.\n\
+             its fluid and wall neighbours closer than 2.1 l0, averaged over the particle \
+             files (every {} s after t = 0). A hydrostatic field scores zero.\n\
              - **Probes**: `probe1` is the downstream wall's lowest wall particle, `probe2` the \
              upstream wall's (our reading of the paper's Fig. 5(b), which is not in its text).\n\
              - **KSP**: iterations per step of the pressure solve. **Wall**: the run's own wall \
              time ({} runs shared the machine's cores).\n",
             NOISE_WINDOW * 1e3,
-            self.snapshot_times()
-                .iter()
-                .map(|t| format!("{t} s"))
-                .collect::<Vec<_>>()
-                .join(" and "),
+            self.case.run.output_interval,
             self.jobs
         );
         let failed: Vec<&Outcome> = self
@@ -1090,14 +1086,16 @@ pub fn colour_scale(pressures: Vec<f64>) -> f64 {
     (q / unit - 1e-9).ceil() * unit
 }
 
-/// "Supported", "partly supported" or "not supported", from the comparisons that agree.
+/// The verdict on a conclusion from how many of the comparisons bear it out.
 fn verdict(agree: usize, of: usize) -> &'static str {
     if of == 0 {
         "**Not assessed** (runs missing)."
     } else if agree == of {
         "**Supported.**"
+    } else if 2 * agree > of {
+        "**Mostly supported.**"
     } else if agree > 0 {
-        "**Partly supported.**"
+        "**Mostly not supported.**"
     } else {
         "**Not supported.**"
     }
