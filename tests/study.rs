@@ -186,7 +186,8 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
         assert!(
             [
                 "Supported",
-                "Partly supported",
+                "Mostly supported",
+                "Mostly not supported",
                 "Not supported",
                 "judgement",
                 "Not assessed"
