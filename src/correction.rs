@@ -8,19 +8,21 @@
 //! particles with a pressure (fluid and wall) take part.
 
 use crate::model::Model;
-use crate::neighbours::NeighbourList;
-use crate::operators::gradient;
+use crate::neighbours::{NeighbourList, PairValues};
+use crate::operators::{gradient_weighted, OUTSIDE};
 use crate::particles::{Kind, VecD};
 use rayon::prelude::*;
 
 /// Corrects u* and r* of the owned fluid particles in place, from the pressures `p` of every
-/// particle given.
+/// particle given. `weights` are those of the gradient's kernel for the pairs of `neighbours`
+/// at the positions r* given ([`crate::operators::pair_weights`]).
 #[allow(clippy::too_many_arguments)]
 pub fn correct<const D: usize>(
     kind: &[Kind],
     n_owned: usize,
     p: &[f64],
     neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
     m: &Model<D>,
     dt: f64,
     velocity: &mut [VecD<D>],
@@ -34,20 +36,16 @@ pub fn correct<const D: usize>(
             if kind[i] != Kind::Fluid {
                 return VecD::<D>::zeros();
             }
-            let pi = r_star[i];
+            let (js, ws) = neighbours.pairs(weights, i);
             let mut p_hat = p[i];
-            for &j in neighbours.of(i) {
+            for (&j, &w) in js.iter().zip(ws) {
                 let j = j as usize;
-                if kind[j].has_pressure()
-                    && p[j] < p_hat
-                    && (r_star[j] - pi).norm_squared() < k.re * k.re
-                {
+                // Inside the radius exactly when the weight is not OUTSIDE.
+                if kind[j].has_pressure() && p[j] < p_hat && w != OUTSIDE {
                     p_hat = p[j];
                 }
             }
-            let g = gradient(i, p_hat, r_star, p, neighbours.of(i), k, |j| {
-                kind[j].has_pressure()
-            });
+            let g = gradient_weighted(i, p_hat, r_star, p, js, ws, k, |j| kind[j].has_pressure());
             g * (-dt / m.density)
         })
         .collect();

@@ -1,8 +1,8 @@
 //! Step 3: the number density n*_i, Eq. (3), at the temporary positions, and the free surface:
 //! a fluid or wall particle with n*_i < β n0 is on the free surface and gets p = 0 (Dirichlet).
 
-use crate::neighbours::NeighbourList;
-use crate::operators::{number_density, Kernel};
+use crate::neighbours::{NeighbourList, PairValues};
+use crate::operators::{number_density, Kernel, OUTSIDE};
 use crate::particles::{Kind, VecD};
 use rayon::prelude::*;
 
@@ -16,6 +16,22 @@ pub fn number_densities<const D: usize>(
     (0..n_owned)
         .into_par_iter()
         .map(|i| number_density(i, position, neighbours.of(i), kernel))
+        .collect()
+}
+
+/// [`number_densities`] from the pair weights of `neighbours` (from
+/// [`crate::operators::pair_weights`]), computed once for the operators that share them.
+pub fn number_densities_weighted(
+    n_owned: usize,
+    neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
+) -> Vec<f64> {
+    (0..n_owned)
+        .into_par_iter()
+        .map(|i| {
+            let (_, w) = neighbours.pairs(weights, i);
+            w.iter().copied().filter(|&w| w != OUTSIDE).sum()
+        })
         .collect()
 }
 

@@ -2,12 +2,19 @@
 //!
 //! Space is cut into cubic cells half as wide as the search radius; particles are counting-sorted
 //! into cells, so each particle's neighbours lie in the `5^D` cells around its own. The build is
-//! O(N) and parallel (rayon); one search at the largest radius in use serves every operator,
-//! which then keeps the neighbours inside its own radius.
+//! O(N) and parallel (rayon); one search at the largest radius in use serves every operator:
+//! it gives the long list and, in the same pass, the short list at a smaller radius, and each
+//! operator then keeps the neighbours inside its own radius.
 //!
 //! The order of every neighbour list is fixed by the cell scan (cells in lexicographic order,
 //! particles within a cell by index), whatever the number of threads, so every sum over
 //! neighbours, and so the whole run, is the same bit for bit with 1 thread or many.
+//!
+//! Speed: the particles' positions are copied in cell order, so that the cells along the last
+//! axis, consecutive in that order, are scanned as one contiguous run (5 runs in 2D, 25 in 3D);
+//! the lists are stored in chunks of consecutive query particles, each chunk filled by one task
+//! and kept from step to step ([`NeighbourList::rebuild`]), so a step allocates nothing once
+//! the lists have grown to their size.
 
 use crate::particles::VecD;
 use rayon::prelude::*;
@@ -36,12 +43,36 @@ pub enum NeighbourError {
 /// For every query particle, the indices of the particles closer than `radius`.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
-    offsets: Vec<u32>,
-    indices: Vec<u32>,
+    /// The lists of query particles `c CHUNK .. (c + 1) CHUNK` in chunk `c`.
+    chunks: Vec<Chunk>,
+    len: usize,
     radius: f64,
 }
 
-/// Particles per parallel work item: big enough to amortise the task, small enough to balance.
+/// The lists of up to [`CHUNK`] consecutive query particles.
+#[derive(Debug, Clone, Default)]
+struct Chunk {
+    /// `offsets[k]..offsets[k + 1]` indexes `indices` for the chunk's k-th particle.
+    offsets: Vec<u32>,
+    indices: Vec<u32>,
+}
+
+impl Chunk {
+    fn clear(&mut self) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.indices.clear();
+    }
+
+    /// Closes the list of the particle being filled.
+    #[inline]
+    fn close(&mut self) {
+        self.offsets.push(self.indices.len() as u32);
+    }
+}
+
+/// Query particles per chunk (a power of two, so finding a particle's chunk is a shift): big
+/// enough to amortise the task, small enough to balance.
 const CHUNK: usize = 512;
 
 impl NeighbourList {
@@ -74,118 +105,160 @@ impl NeighbourList {
         radius: f64,
         radius_of: impl Fn(usize) -> f64 + Sync,
     ) -> Result<Self, NeighbourError> {
+        let mut list = NeighbourList::default();
+        list.rebuild(positions, n_query, radius, radius_of, None)?;
+        Ok(list)
+    }
+
+    /// Rebuilds this list as [`NeighbourList::build_for`] would, reusing its storage, and,
+    /// with `short = Some((list, r_short))`, fills `list` in the same pass with the short list
+    /// of the neighbours closer than `r_short` (≤ `radius`), in the same order: what
+    /// [`NeighbourList::within`] would cut from this list. On an error both lists are left
+    /// empty.
+    ///
+    /// ```
+    /// use mps::neighbours::NeighbourList;
+    /// use nalgebra::Vector2;
+    /// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(0.5, 0.0), Vector2::new(0.9, 0.0)];
+    /// let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
+    /// long.rebuild(&p, 3, 1.0, |_| 1.0, Some((&mut short, 0.6))).unwrap();
+    /// assert_eq!(long.of(0), &[1, 2]);
+    /// assert_eq!(short.of(0), &[1]);
+    /// assert_eq!(short.of(2), &[1]);
+    /// ```
+    pub fn rebuild<const D: usize>(
+        &mut self,
+        positions: &[VecD<D>],
+        n_query: usize,
+        radius: f64,
+        radius_of: impl Fn(usize) -> f64 + Sync,
+        short: Option<(&mut NeighbourList, f64)>,
+    ) -> Result<(), NeighbourError> {
         assert!(radius > 0.0 && n_query <= positions.len());
+        let mut empty = NeighbourList::default();
+        let (short, r_short) = match short {
+            Some((s, r)) => {
+                assert!(r <= radius);
+                (s, r)
+            }
+            None => (&mut empty, 0.0),
+        };
+        self.reset(0, radius);
+        short.reset(0, r_short);
         if let Some(index) = positions
-            .iter()
-            .position(|p| p.iter().any(|c| !c.is_finite()))
+            .par_iter()
+            .position_first(|p| p.iter().any(|c| !c.is_finite()))
         {
             return Err(NeighbourError::NonFinite { index });
         }
         // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the area
         // hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as many).
         let grid = CellGrid::new(positions, 0.5 * radius)?;
-        let offsets = grid.neighbour_cell_offsets();
+        let runs = grid.leading_offsets();
+        let n_chunks = n_query.div_ceil(CHUNK);
+        self.reset(n_chunks, radius);
+        short.reset(n_chunks, r_short);
+        self.len = n_query;
+        short.len = n_query;
+        let rs2 = r_short * r_short;
 
-        // Each chunk of query particles gathers its lists on its own; the chunks are then joined
-        // in order. One pass over the pairs, and no per-particle allocation.
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n_query)
-            .into_par_iter()
-            .step_by(CHUNK)
-            .map(|start| {
-                let end = (start + CHUNK).min(n_query);
-                let mut counts = Vec::with_capacity(end - start);
-                let mut found = Vec::new();
-                for i in start..end {
-                    let before = found.len();
+        // Each chunk of query particles fills its own lists: one pass over the candidate pairs.
+        self.chunks
+            .par_iter_mut()
+            .zip(short.chunks.par_iter_mut())
+            .enumerate()
+            .for_each(|(c, (long, near))| {
+                long.clear();
+                near.clear();
+                let first = c * CHUNK;
+                let last = ((c + 1) * CHUNK).min(n_query);
+                for (i, &pi) in positions[first..last].iter().enumerate() {
+                    let i = first + i;
                     let ri = radius_of(i).min(radius);
-                    if ri <= 0.0 {
-                        counts.push(0);
-                        continue;
-                    }
-                    let r2 = ri * ri;
-                    let pi = positions[i];
-                    let ci = grid.cell_coords(&pi);
-                    for off in &offsets {
-                        let Some(c) = grid.shifted(&ci, off) else {
-                            continue;
-                        };
-                        for &j in grid.particles_in(c) {
-                            if j as usize != i && (positions[j as usize] - pi).norm_squared() < r2 {
-                                found.push(j);
+                    if ri > 0.0 {
+                        let r2 = ri * ri;
+                        let ci = grid.cell_coords(&pi);
+                        for off in &runs {
+                            let Some(run) = grid.run(&ci, off) else {
+                                continue;
+                            };
+                            for (&j, pj) in grid.sorted[run.clone()].iter().zip(&grid.position[run])
+                            {
+                                let d2 = (pj - pi).norm_squared();
+                                if d2 < r2 && j as usize != i {
+                                    long.indices.push(j);
+                                    if d2 < rs2 {
+                                        near.indices.push(j);
+                                    }
+                                }
                             }
                         }
                     }
-                    counts.push((found.len() - before) as u32);
+                    long.close();
+                    near.close();
                 }
-                (counts, found)
-            })
-            .collect();
+            });
+        Ok(())
+    }
 
-        Ok(Self::join(chunks, n_query, radius))
+    /// Empties the list and sizes it for `n_chunks` chunks, keeping their storage.
+    fn reset(&mut self, n_chunks: usize, radius: f64) {
+        if self.chunks.len() < n_chunks {
+            self.chunks.resize_with(n_chunks, Chunk::default);
+        }
+        self.chunks.truncate(n_chunks);
+        self.len = 0;
+        self.radius = radius;
     }
 
     /// The sub-list of the neighbours closer than `radius` (≤ this list's radius), keeping
-    /// their order: the short list the pressure operators walk, cut from the long one.
+    /// their order: a short list cut from the long one.
     pub fn within<const D: usize>(&self, positions: &[VecD<D>], radius: f64) -> NeighbourList {
         assert!(radius <= self.radius);
         let r2 = radius * radius;
         let n = self.len();
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n)
-            .into_par_iter()
-            .step_by(CHUNK)
-            .map(|start| {
-                let end = (start + CHUNK).min(n);
-                let mut counts = Vec::with_capacity(end - start);
-                let mut found = Vec::new();
-                for i in start..end {
-                    let before = found.len();
+        let chunks = self
+            .chunks
+            .par_iter()
+            .enumerate()
+            .map(|(c, _)| {
+                let mut out = Chunk::default();
+                out.clear();
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
                     let pi = positions[i];
-                    found.extend(
+                    out.indices.extend(
                         self.of(i)
                             .iter()
                             .filter(|&&j| (positions[j as usize] - pi).norm_squared() < r2),
                     );
-                    counts.push((found.len() - before) as u32);
+                    out.close();
                 }
-                (counts, found)
+                out
             })
             .collect();
-        Self::join(chunks, n, radius)
-    }
-
-    fn join(chunks: Vec<(Vec<u32>, Vec<u32>)>, n_query: usize, radius: f64) -> NeighbourList {
-        let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-        let mut list = NeighbourList {
-            offsets: Vec::with_capacity(n_query + 1),
-            indices: Vec::with_capacity(total),
+        NeighbourList {
+            chunks,
+            len: n,
             radius,
-        };
-        list.offsets.push(0);
-        let mut acc = 0u32;
-        for (counts, found) in chunks {
-            for c in counts {
-                acc += c;
-                list.offsets.push(acc);
-            }
-            list.indices.extend_from_slice(&found);
         }
-        list
     }
 
     /// The neighbours of query particle `i`.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        let c = &self.chunks[i / CHUNK];
+        let k = i % CHUNK;
+        &c.indices[c.offsets[k] as usize..c.offsets[k + 1] as usize]
     }
 
     /// Number of query particles.
     pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
+        self.len
     }
 
     /// Whether there are no query particles.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
 
     /// The search radius.
@@ -195,12 +268,75 @@ impl NeighbourList {
 
     /// Total number of neighbour entries (for memory estimates).
     pub fn total(&self) -> usize {
-        self.indices.len()
+        self.chunks.iter().map(|c| c.indices.len()).sum()
     }
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        4 * (self.offsets.capacity() + self.indices.capacity())
+        self.chunks
+            .iter()
+            .map(|c| 4 * (c.offsets.capacity() + c.indices.capacity()))
+            .sum()
+    }
+}
+
+/// One value per entry of a [`NeighbourList`] (a pair weight, say), stored in the list's
+/// chunks so that it is filled in parallel and kept from step to step.
+#[derive(Debug, Clone, Default)]
+pub struct PairValues<T> {
+    chunks: Vec<Vec<T>>,
+}
+
+impl<T> PairValues<T> {
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        self.chunks
+            .iter()
+            .map(|c| c.capacity() * std::mem::size_of::<T>())
+            .sum()
+    }
+}
+
+impl NeighbourList {
+    /// Fills `out` with `f(i, j)` for every entry `j` of the list of every query particle `i`,
+    /// reusing its storage.
+    ///
+    /// ```
+    /// use mps::neighbours::{NeighbourList, PairValues};
+    /// use nalgebra::Vector2;
+    /// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(0.5, 0.0), Vector2::new(0.9, 0.0)];
+    /// let list = NeighbourList::build(&p, 3, 1.0).unwrap();
+    /// let mut d = PairValues::default();
+    /// list.fill_pairs(&mut d, |i, j| (p[j as usize] - p[i]).norm());
+    /// let (js, ds) = list.pairs(&d, 0);
+    /// assert_eq!(js, &[1, 2]);
+    /// assert_eq!(ds, &[0.5, 0.9]);
+    /// ```
+    pub fn fill_pairs<T: Send>(&self, out: &mut PairValues<T>, f: impl Fn(usize, u32) -> T + Sync) {
+        out.chunks.resize_with(self.chunks.len(), Vec::new);
+        out.chunks
+            .par_iter_mut()
+            .zip(&self.chunks)
+            .enumerate()
+            .for_each(|(c, (vals, chunk))| {
+                vals.clear();
+                vals.reserve(chunk.indices.len());
+                for k in 0..chunk.offsets.len() - 1 {
+                    let i = c * CHUNK + k;
+                    let range = chunk.offsets[k] as usize..chunk.offsets[k + 1] as usize;
+                    vals.extend(chunk.indices[range].iter().map(|&j| f(i, j)));
+                }
+            });
+    }
+
+    /// The neighbours of query particle `i` and their values in `values` (filled from this
+    /// list by [`NeighbourList::fill_pairs`]).
+    #[inline]
+    pub fn pairs<'a, T>(&'a self, values: &'a PairValues<T>, i: usize) -> (&'a [u32], &'a [T]) {
+        let c = &self.chunks[i / CHUNK];
+        let k = i % CHUNK;
+        let range = c.offsets[k] as usize..c.offsets[k + 1] as usize;
+        (&c.indices[range.clone()], &values.chunks[i / CHUNK][range])
     }
 }
 
@@ -211,21 +347,38 @@ struct CellGrid<const D: usize> {
     dims: [usize; D],
     /// `cell_start[c]..cell_start[c+1]` indexes `sorted` for cell `c`.
     cell_start: Vec<u32>,
+    /// Particle indices in cell order (within a cell, by index).
     sorted: Vec<u32>,
+    /// Their positions, in the same order.
+    position: Vec<VecD<D>>,
 }
 
 impl<const D: usize> CellGrid<D> {
     fn new(positions: &[VecD<D>], width: f64) -> Result<Self, NeighbourError> {
-        let mut lo = VecD::<D>::repeat(f64::INFINITY);
-        let mut hi = VecD::<D>::repeat(f64::NEG_INFINITY);
-        for p in positions {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-        if positions.is_empty() {
-            lo = VecD::<D>::zeros();
-            hi = lo;
-        }
+        let (lo, hi) = if positions.is_empty() {
+            (VecD::<D>::zeros(), VecD::<D>::zeros())
+        } else {
+            positions
+                .par_iter()
+                .fold(
+                    || {
+                        (
+                            VecD::<D>::repeat(f64::INFINITY),
+                            VecD::<D>::repeat(f64::NEG_INFINITY),
+                        )
+                    },
+                    |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+                )
+                .reduce(
+                    || {
+                        (
+                            VecD::<D>::repeat(f64::INFINITY),
+                            VecD::<D>::repeat(f64::NEG_INFINITY),
+                        )
+                    },
+                    |a, b| (a.0.inf(&b.0), a.1.sup(&b.1)),
+                )
+        };
         let mut dims = [1usize; D];
         let mut cells = 1.0f64;
         for d in 0..D {
@@ -248,6 +401,7 @@ impl<const D: usize> CellGrid<D> {
             dims,
             cell_start: vec![0; n_cells + 1],
             sorted: vec![0; positions.len()],
+            position: Vec::new(),
         };
         let cell_of: Vec<u32> = positions
             .par_iter()
@@ -264,6 +418,11 @@ impl<const D: usize> CellGrid<D> {
             grid.sorted[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
+        grid.position = grid
+            .sorted
+            .par_iter()
+            .map(|&i| positions[i as usize])
+            .collect();
         Ok(grid)
     }
 
@@ -284,13 +443,15 @@ impl<const D: usize> CellGrid<D> {
             .fold(0, |idx, (&c, &n)| idx * n + c)
     }
 
-    /// The `5^D` offsets in {-2, …, 2}^D, in lexicographic order.
-    fn neighbour_cell_offsets(&self) -> Vec<[i64; D]> {
-        let mut out = Vec::with_capacity(5usize.pow(D as u32));
-        for k in 0..5usize.pow(D as u32) {
+    /// The `5^(D−1)` offsets in {-2, …, 2} of the leading `D − 1` axes, in lexicographic
+    /// order (the last entry, unused, is 0): each gives one run of cells along the last axis.
+    fn leading_offsets(&self) -> Vec<[i64; D]> {
+        let n = 5usize.pow(D as u32 - 1);
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
             let mut off = [0i64; D];
             let mut rest = k;
-            for d in (0..D).rev() {
+            for d in (0..D - 1).rev() {
                 off[d] = (rest % 5) as i64 - 2;
                 rest /= 5;
             }
@@ -299,22 +460,25 @@ impl<const D: usize> CellGrid<D> {
         out
     }
 
+    /// The range of `sorted` holding the cells at `c + off` on the leading axes and within two
+    /// cells of `c` on the last: consecutive cells, so one run, in the order a cell-by-cell
+    /// scan in lexicographic order would visit them.
     #[inline]
-    fn shifted(&self, c: &[usize; D], off: &[i64; D]) -> Option<usize> {
+    fn run(&self, c: &[usize; D], off: &[i64; D]) -> Option<std::ops::Range<usize>> {
         let mut s = [0usize; D];
-        for d in 0..D {
+        for d in 0..D - 1 {
             let k = c[d] as i64 + off[d];
             if k < 0 || k >= self.dims[d] as i64 {
                 return None;
             }
             s[d] = k as usize;
         }
-        Some(self.linear(&s))
-    }
-
-    #[inline]
-    fn particles_in(&self, cell: usize) -> &[u32] {
-        &self.sorted[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
+        let last = D - 1;
+        s[last] = c[last].saturating_sub(2);
+        let first = self.linear(&s);
+        s[last] = (c[last] + 2).min(self.dims[last] - 1);
+        let end = self.linear(&s) + 1;
+        Some(self.cell_start[first] as usize..self.cell_start[end] as usize)
     }
 }
 
@@ -334,5 +498,60 @@ mod tests {
             NeighbourList::build(&p, 1, 1.0).unwrap_err(),
             NeighbourError::NonFinite { index: 11 }
         );
+    }
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Every list is in cell-scan order, (cell of j, j) ascending, the order the sums over
+    /// neighbours depend on, and the short list is the long one cut at its radius.
+    fn lists_are_in_cell_order<const D: usize>() {
+        let mut seed = 3;
+        let n = 2000;
+        let pts: Vec<VecD<D>> = (0..n)
+            .map(|_| VecD::<D>::from_fn(|_, _| lcg(&mut seed)))
+            .collect();
+        let radius = 0.12;
+        let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
+        // Two rebuilds: the second reuses the first's storage and must give the same lists.
+        for _ in 0..2 {
+            long.rebuild(
+                &pts,
+                n - 7,
+                radius,
+                |i| if i % 3 == 0 { 0.5 * radius } else { radius },
+                Some((&mut short, 0.05)),
+            )
+            .unwrap();
+            let grid = CellGrid::new(&pts, 0.5 * radius).unwrap();
+            let key = |j: u32| (grid.linear(&grid.cell_coords(&pts[j as usize])), j);
+            let cut = long.within(&pts, 0.05);
+            assert_eq!(long.len(), n - 7);
+            for i in 0..n - 7 {
+                let got = long.of(i);
+                let ri = if i % 3 == 0 { 0.5 * radius } else { radius };
+                let mut want: Vec<u32> = (0..n as u32)
+                    .filter(|&j| j as usize != i && (pts[j as usize] - pts[i]).norm() < ri)
+                    .collect();
+                want.sort_by_key(|&j| key(j));
+                assert_eq!(got, &want[..], "particle {i}");
+                assert_eq!(short.of(i), cut.of(i), "particle {i}");
+            }
+            assert!(long.total() > 10 * n && short.total() > n);
+        }
+    }
+
+    #[test]
+    fn lists_are_in_cell_order_in_2d() {
+        lists_are_in_cell_order::<2>();
+    }
+
+    #[test]
+    fn lists_are_in_cell_order_in_3d() {
+        lists_are_in_cell_order::<3>();
     }
 }

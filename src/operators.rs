@@ -5,6 +5,7 @@
 //! They are pure functions of positions and values, so each is tested against what it must give
 //! exactly on a regular lattice.
 
+use crate::neighbours::{NeighbourList, PairValues};
 use crate::particles::VecD;
 use crate::weight::Weight;
 
@@ -77,6 +78,42 @@ impl Kernel {
     }
 }
 
+/// What [`pair_weights`] stores for a neighbour beyond the radius: no weight can be −∞, so an
+/// entry inside the radius whose weight rounds to 0 is still told apart (and still takes its
+/// place in a sum or a matrix, as when the weight is computed on the spot).
+pub const OUTSIDE: f64 = f64::NEG_INFINITY;
+
+/// The weight w(|r_j − r_i|) of every pair of `list` at `position`, or [`OUTSIDE`] beyond the
+/// kernel's radius: computed once and read by every operator of the same kernel at the same
+/// positions (number density, PPE Laplacian and pressure gradient at r*), which then gives
+/// bit for bit what [`Kernel::weight_at`] on the spot gives.
+///
+/// ```
+/// use mps::{neighbours::{NeighbourList, PairValues}, operators::{pair_weights, Kernel, OUTSIDE}};
+/// use mps::weight::Weight;
+/// use nalgebra::Vector2;
+/// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(2.5, 0.0)];
+/// let list = NeighbourList::build(&p, 3, 3.0).unwrap();
+/// let k = Kernel::from_lattice::<2>(Weight::Log, 2.0, 1.0);
+/// let mut w = PairValues::default();
+/// pair_weights(&k, &p, &list, &mut w);
+/// let (js, ws) = list.pairs(&w, 0);
+/// assert_eq!(js, &[1, 2]);
+/// assert_eq!(ws, &[2f64.ln(), OUTSIDE]);
+/// ```
+pub fn pair_weights<const D: usize>(
+    kernel: &Kernel,
+    position: &[VecD<D>],
+    list: &NeighbourList,
+    out: &mut PairValues<f64>,
+) {
+    list.fill_pairs(out, |i, j| {
+        kernel
+            .weight_at(&(position[j as usize] - position[i]))
+            .map_or(OUTSIDE, |(w, _)| w)
+    });
+}
+
 /// Number density, Eq. (3): n_i = Σ_{j≠i} w(|r_j − r_i|), over neighbours of every kind
 /// (dummy particles count too: they complete the wall particles' number density).
 #[inline]
@@ -120,6 +157,33 @@ pub fn gradient<const D: usize>(
         if let Some((w, r2)) = kernel.weight_at(&r) {
             g += r * ((phi[j] - phi_i) * w / r2);
         }
+    }
+    g * (D as f64 / kernel.n0)
+}
+
+/// [`gradient`] with the weights of the pairs given (from [`pair_weights`] at `position`,
+/// [`OUTSIDE`] beyond the radius) instead of computed: the same sum, term by term.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn gradient_weighted<const D: usize>(
+    i: usize,
+    phi_i: f64,
+    position: &[VecD<D>],
+    phi: &[f64],
+    neighbours: &[u32],
+    weights: &[f64],
+    kernel: &Kernel,
+    include: impl Fn(usize) -> bool,
+) -> VecD<D> {
+    let pi = position[i];
+    let mut g = VecD::<D>::zeros();
+    for (&j, &w) in neighbours.iter().zip(weights) {
+        let j = j as usize;
+        if w == OUTSIDE || !include(j) {
+            continue;
+        }
+        let r = position[j] - pi;
+        g += r * ((phi[j] - phi_i) * w / r.norm_squared());
     }
     g * (D as f64 / kernel.n0)
 }

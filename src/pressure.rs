@@ -16,7 +16,8 @@
 
 use crate::case::Source;
 use crate::model::Model;
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{NeighbourList, PairValues};
+use crate::operators::OUTSIDE;
 use crate::particles::{Kind, VecD};
 use crate::sparse::{CsrMatrix, Index};
 use rayon::prelude::*;
@@ -87,17 +88,20 @@ pub struct PpeInput<'a, const D: usize> {
     pub n_owned: usize,
 }
 
-/// Assembles the PPE, applying the cluster guard when the case asks for it.
+/// Assembles the PPE, applying the cluster guard when the case asks for it. `weights` are those
+/// of the Laplacian's kernel for the pairs of `neighbours` at `input.position`
+/// ([`crate::operators::pair_weights`]).
 pub fn assemble<const D: usize>(
     input: &PpeInput<D>,
     neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
     m: &Model<D>,
     dt: f64,
 ) -> Ppe {
     let mut surface = input.surface.to_vec();
     let mut guarded = 0;
     loop {
-        let (ppe, anchored) = assemble_once(input, &surface, neighbours, m, dt);
+        let (ppe, anchored) = assemble_once(input, &surface, neighbours, weights, m, dt);
         if !m.ppe.cluster_guard || m.ppe.compressibility > 0.0 {
             return ppe;
         }
@@ -115,15 +119,25 @@ pub fn assemble<const D: usize>(
     }
 }
 
-/// One row of the PPE as assembled: its entries (column, value), its right-hand side, and
-/// whether it touches a Dirichlet particle.
-type AssembledRow = (Vec<(Index, f64)>, f64, bool);
+/// Rows assembled by one task: per row its length, right-hand side and whether it touches a
+/// Dirichlet particle, and the rows' entries one after the other.
+#[derive(Default)]
+struct RowBlock {
+    lengths: Vec<Index>,
+    rhs: Vec<f64>,
+    anchored: Vec<bool>,
+    entries: Vec<(Index, f64)>,
+}
+
+/// Rows per assembly task.
+const ROWS_PER_TASK: usize = 256;
 
 /// One assembly; also says, per row, whether it touches a Dirichlet particle.
 fn assemble_once<const D: usize>(
     input: &PpeInput<D>,
     surface: &[bool],
     neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
     m: &Model<D>,
     dt: f64,
 ) -> (Ppe, Vec<bool>) {
@@ -144,43 +158,53 @@ fn assemble_once<const D: usize>(
     let diag_extra = rho_dt2 * m.ppe.compressibility;
     let n0 = m.number_density.n0;
 
-    let rows: Vec<AssembledRow> = particle
-        .par_iter()
-        .map(|&i| {
-            let i = i as usize;
-            let pi = input.position[i];
-            let mut diag = diag_extra;
-            let mut touches_dirichlet = false;
-            let mut entries: Vec<(Index, f64)> = Vec::with_capacity(32);
-            for &j in neighbours.of(i) {
-                let j = j as usize;
-                if !input.kind[j].has_pressure() {
-                    continue;
-                }
-                if let Some((w, _)) = k.weight_at(&(input.position[j] - pi)) {
+    // Blocks of consecutive rows, each filled by one task into flat buffers and joined in order.
+    let blocks: Vec<RowBlock> = particle
+        .par_chunks(ROWS_PER_TASK)
+        .map(|rows| {
+            let mut block = RowBlock {
+                lengths: Vec::with_capacity(rows.len()),
+                rhs: Vec::with_capacity(rows.len()),
+                anchored: Vec::with_capacity(rows.len()),
+                entries: Vec::with_capacity(rows.len() * 16),
+            };
+            for &i in rows {
+                let i = i as usize;
+                let start = block.entries.len();
+                let mut diag = diag_extra;
+                let mut touches_dirichlet = false;
+                let (js, ws) = neighbours.pairs(weights, i);
+                for (&j, &w) in js.iter().zip(ws) {
+                    let j = j as usize;
+                    if w == OUTSIDE || !input.kind[j].has_pressure() {
+                        continue;
+                    }
                     let a = coef * w;
                     diag += a;
                     if unknown[j] >= 0 {
-                        entries.push((unknown[j], -a));
+                        block.entries.push((unknown[j], -a));
                     } else {
                         touches_dirichlet = true;
                     }
                 }
+                block.entries.push((unknown[i], diag));
+                // Columns are unique in a row, so the unstable sort is deterministic.
+                block.entries[start..].sort_unstable_by_key(|e| e.0);
+                block.lengths.push((block.entries.len() - start) as Index);
+                let ns = input.n_star[i];
+                block.rhs.push(match (m.ppe.source, input.n_start) {
+                    (Source::KondoKoshizuka, Some(nk)) => {
+                        rho_dt2 * ((ns - nk[i]) / n0 + m.ppe.kk_gamma * (nk[i] - n0) / n0)
+                    }
+                    _ => m.ppe.relaxation * rho_dt2 * (ns - n0) / n0,
+                });
+                block.anchored.push(touches_dirichlet || diag_extra > 0.0);
             }
-            entries.push((unknown[i], diag));
-            entries.sort_unstable_by_key(|e| e.0);
-            let ns = input.n_star[i];
-            let b = match (m.ppe.source, input.n_start) {
-                (Source::KondoKoshizuka, Some(nk)) => {
-                    rho_dt2 * ((ns - nk[i]) / n0 + m.ppe.kk_gamma * (nk[i] - n0) / n0)
-                }
-                _ => m.ppe.relaxation * rho_dt2 * (ns - n0) / n0,
-            };
-            (entries, b, touches_dirichlet || diag_extra > 0.0)
+            block
         })
         .collect();
 
-    let nnz = rows.iter().map(|r| r.0.len()).sum();
+    let nnz = blocks.iter().map(|b| b.entries.len()).sum();
     let mut matrix = CsrMatrix {
         first_row: 0,
         global_rows: particle.len(),
@@ -191,14 +215,16 @@ fn assemble_once<const D: usize>(
     matrix.row_ptr.push(0);
     let mut rhs = Vec::with_capacity(particle.len());
     let mut anchored = Vec::with_capacity(particle.len());
-    for (entries, b, a) in rows {
-        for (c, v) in entries {
-            matrix.col.push(c);
-            matrix.val.push(v);
+    for block in blocks {
+        let mut end = *matrix.row_ptr.last().unwrap_or(&0);
+        for len in block.lengths {
+            end += len;
+            matrix.row_ptr.push(end);
         }
-        matrix.row_ptr.push(matrix.col.len() as Index);
-        rhs.push(b);
-        anchored.push(a);
+        matrix.col.extend(block.entries.iter().map(|e| e.0));
+        matrix.val.extend(block.entries.iter().map(|e| e.1));
+        rhs.extend(block.rhs);
+        anchored.extend(block.anchored);
     }
     (
         Ppe {

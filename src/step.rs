@@ -7,11 +7,12 @@
 use crate::case::{Case, Source};
 use crate::collision::collide;
 use crate::correction::correct;
-use crate::density::{free_surface, number_densities};
+use crate::density::{free_surface, number_densities, number_densities_weighted};
 use crate::explicit::predict;
 use crate::geometry;
 use crate::model::Model;
-use crate::neighbours::{NeighbourError, NeighbourList};
+use crate::neighbours::{NeighbourError, NeighbourList, PairValues};
+use crate::operators::pair_weights;
 use crate::particles::{Kind, Particles, VecD};
 use crate::pressure::{self, PpeInput, PressureError, PressureSolver, SolveStats};
 use crate::timer::{Phase, Timers};
@@ -171,6 +172,33 @@ pub struct Simulation<const D: usize> {
     /// Wall time per phase, summed over the steps.
     pub timers: Timers,
     bounds: Bounds<D>,
+    lists: Lists,
+}
+
+/// The neighbour lists, kept from step to step so that their storage is reused.
+#[derive(Clone, Default)]
+struct Lists {
+    /// At the search radius (fluid particles; the pressure radius for wall particles).
+    long: NeighbourList,
+    /// At the pressure operators' radius.
+    short: NeighbourList,
+    /// The number density's weights of the short list's pairs at r*.
+    w_density: PairValues<f64>,
+    /// The PPE Laplacian's, when its kernel is not the number density's.
+    w_laplacian: PairValues<f64>,
+    /// The pressure gradient's, when its kernel is neither.
+    w_gradient: PairValues<f64>,
+}
+
+impl std::fmt::Debug for Lists {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Lists {{ long: {} entries, short: {} entries }}",
+            self.long.total(),
+            self.short.total()
+        )
+    }
 }
 
 impl<const D: usize> Simulation<D> {
@@ -200,6 +228,7 @@ impl<const D: usize> Simulation<D> {
             free_surface: Vec::new(),
             timers: Timers::default(),
             bounds,
+            lists: Lists::default(),
         };
         sim.refresh_density();
         sim
@@ -275,43 +304,54 @@ impl<const D: usize> Simulation<D> {
         // viscous term walks the long list, the pressure operators a short one cut from it.
         // Only fluid particles need the long list (viscosity), wall particles the short one, and
         // dummy particles none: no operator is evaluated at them.
-        let (neighbours, near) = t
-            .time(Phase::NeighbourSearch, || {
-                let long =
-                    NeighbourList::build_for(&p.position, p.n_owned, m.search_radius, |i| match p
-                        .kind[i]
-                    {
-                        Kind::Fluid => m.search_radius,
-                        Kind::Wall => m.pressure_search_radius,
-                        Kind::Dummy => 0.0,
-                    })?;
-                let short = long.within(&p.position, m.pressure_search_radius);
-                Ok((long, short))
-            })
-            .map_err(|cause| StepError::Neighbours { step, time, cause })?;
+        let Lists {
+            long: neighbours,
+            short: near,
+            w_density,
+            w_laplacian,
+            w_gradient,
+        } = &mut self.lists;
+        t.time(Phase::NeighbourSearch, || {
+            neighbours.rebuild(
+                &p.position,
+                p.n_owned,
+                m.search_radius,
+                |i| match p.kind[i] {
+                    Kind::Fluid => m.search_radius,
+                    Kind::Wall => m.pressure_search_radius,
+                    Kind::Dummy => 0.0,
+                },
+                Some((near, m.pressure_search_radius)),
+            )
+        })
+        .map_err(|cause| StepError::Neighbours { step, time, cause })?;
+        let (neighbours, near) = (&*neighbours, &*near);
 
         // n^k, at the step's start: only the Kondo–Koshizuka source reads it.
         let n_start = (m.ppe.source == Source::KondoKoshizuka).then(|| {
             t.time(Phase::NumberDensity, || {
-                number_densities(&p.position, p.n_owned, &near, &m.number_density)
+                number_densities(&p.position, p.n_owned, near, &m.number_density)
             })
         });
 
         // 1. Explicit part: viscosity (Eq. 6 at re = 4 l0) and gravity give u*, r*.
-        let (mut u, mut r) = t.time(Phase::Explicit, || predict(p, &neighbours, m, dt));
+        let (mut u, mut r) = t.time(Phase::Explicit, || predict(p, neighbours, m, dt));
 
         // 2. Collision model.
         let collisions = if m.collision.enabled {
             t.time(Phase::Collision, || {
-                collide(p, &near, m, dt, &mut u, &mut r)
+                collide(p, near, m, dt, &mut u, &mut r)
             })
         } else {
             0
         };
 
         // 3. Number density n* (Eq. 3) at r*, and the free surface n* < β n0.
+        //    The pair weights at r* are computed once for every pressure operator that shares
+        //    the number density's kernel (all of them in the paper's case).
         let (n_star, surface) = t.time(Phase::NumberDensity, || {
-            let n_star = number_densities(&r, p.n_owned, &near, &m.number_density);
+            pair_weights(&m.number_density, &r, near, w_density);
+            let n_star = number_densities_weighted(p.n_owned, near, w_density);
             let s = free_surface(&p.kind, &n_star, m.beta, m.number_density.n0);
             (n_star, s)
         });
@@ -319,6 +359,12 @@ impl<const D: usize> Simulation<D> {
         // 4. The PPE, Laplacian model (Eq. 6), assembled in Rust and solved by PETSc, warm
         //    started from the previous pressure.
         let ppe = t.time(Phase::Assembly, || {
+            let w_laplacian = if m.laplacian == m.number_density {
+                &*w_density
+            } else {
+                pair_weights(&m.laplacian, &r, near, w_laplacian);
+                &*w_laplacian
+            };
             let input = PpeInput {
                 position: &r,
                 kind: &p.kind,
@@ -327,7 +373,7 @@ impl<const D: usize> Simulation<D> {
                 n_start: n_start.as_deref(),
                 n_owned: p.n_owned,
             };
-            pressure::assemble(&input, &near, m, dt)
+            pressure::assemble(&input, near, w_laplacian, m, dt)
         });
         let mut x: Vec<f64> = ppe
             .particle
@@ -352,7 +398,15 @@ impl<const D: usize> Simulation<D> {
 
         // 5. Pressure gradient (Eq. 5 with p̂_i = min_j p_j) corrects u* and r*.
         t.time(Phase::Correction, || {
-            correct(&p.kind, p.n_owned, &pressure, &near, m, dt, &mut u, &mut r)
+            let w_gradient = if m.gradient == m.number_density {
+                &*w_density
+            } else {
+                pair_weights(&m.gradient, &r, near, w_gradient);
+                &*w_gradient
+            };
+            correct(
+                &p.kind, p.n_owned, &pressure, near, w_gradient, m, dt, &mut u, &mut r,
+            )
         });
 
         self.check(&u, &r, &pressure, step, time)?;
