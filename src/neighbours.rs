@@ -515,7 +515,9 @@ mod tests {
         let pts: Vec<VecD<D>> = (0..n)
             .map(|_| VecD::<D>::from_fn(|_, _| lcg(&mut seed)))
             .collect();
-        let radius = 0.12;
+        // About 90 (2D) or 60 (3D) neighbours in the long list, 18 or 6 in the short one.
+        let radius = if D == 2 { 0.12 } else { 0.2 };
+        let r_short = 0.45 * radius;
         let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
         // Two rebuilds: the second reuses the first's storage and must give the same lists.
         for _ in 0..2 {
@@ -524,12 +526,12 @@ mod tests {
                 n - 7,
                 radius,
                 |i| if i % 3 == 0 { 0.5 * radius } else { radius },
-                Some((&mut short, 0.05)),
+                Some((&mut short, r_short)),
             )
             .unwrap();
             let grid = CellGrid::new(&pts, 0.5 * radius).unwrap();
             let key = |j: u32| (grid.linear(&grid.cell_coords(&pts[j as usize])), j);
-            let cut = long.within(&pts, 0.05);
+            let cut = long.within(&pts, r_short);
             assert_eq!(long.len(), n - 7);
             for i in 0..n - 7 {
                 let got = long.of(i);
