@@ -71,7 +71,7 @@ impl PressureSolver for PetscPressureSolver<'_> {
             });
         }
         let t = Instant::now();
-        let mut m = Matrix::from_csr(self.petsc, a)?;
+        let mut m = Matrix::from_csr_owned(self.petsc, a.clone())?;
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
         if self.rows.is_some_and(|r| r != a.global_rows) {

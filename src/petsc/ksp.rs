@@ -54,6 +54,10 @@ pub struct SolveInfo {
 /// (`-ksp_type`, `-pc_type`, `-ksp_rtol`, `-ksp_monitor`, `-ksp_view`, ...).
 pub struct Ksp<'p> {
     raw: ffi::KSP,
+    /// The arrays of the operator, when PETSc works on them in place
+    /// ([`Matrix::from_csr_owned`]): kept until the operator is replaced, reset or destroyed.
+    /// Dropped after `raw` (fields drop after `Drop::drop`).
+    storage: Option<std::rc::Rc<crate::sparse::CsrMatrix>>,
     _petsc: PhantomData<&'p Petsc>,
     _not_send: PhantomData<*const ()>,
 }
@@ -67,6 +71,7 @@ impl<'p> Ksp<'p> {
         check(unsafe { ffi::KSPCreate(comm_world(), &mut raw) })?;
         let ksp = Ksp {
             raw,
+            storage: None,
             _petsc: PhantomData,
             _not_send: PhantomData,
         };
@@ -79,8 +84,11 @@ impl<'p> Ksp<'p> {
     /// reference, so `a` may be dropped afterwards; a new matrix (e.g. next time step) makes
     /// the next `setup`/`solve` rebuild the preconditioner.
     pub fn set_operators(&mut self, a: &Matrix<'_>) -> Result<(), PetscError> {
-        // SAFETY: valid objects; KSP takes a reference on the matrix.
-        check(unsafe { ffi::KSPSetOperators(self.raw, a.raw, a.raw) })
+        // SAFETY: valid objects; KSP takes a reference on the matrix (and releases the one it
+        // held, whose arrays `storage` may then free).
+        check(unsafe { ffi::KSPSetOperators(self.raw, a.raw, a.raw) })?;
+        self.storage = a.storage.clone();
+        Ok(())
     }
 
     /// Frees the operators and the preconditioner's data, keeping the type and options, so
@@ -88,7 +96,9 @@ impl<'p> Ksp<'p> {
     /// matrix changes size whenever particles reach or leave the free surface). Collective.
     pub fn reset(&mut self) -> Result<(), PetscError> {
         // SAFETY: valid KSP.
-        check(unsafe { ffi::KSPReset(self.raw) })
+        check(unsafe { ffi::KSPReset(self.raw) })?;
+        self.storage = None;
+        Ok(())
     }
 
     /// Builds the preconditioner now (otherwise the first `solve` does), so its cost can be

@@ -3,6 +3,7 @@
 use std::ffi::{c_char, CStr};
 use std::marker::PhantomData;
 use std::ops::Range;
+use std::rc::Rc;
 
 use petsc_sys as ffi;
 
@@ -40,6 +41,10 @@ pub struct Matrix<'p> {
     pub(crate) raw: ffi::Mat,
     rows: Range<usize>,
     global_rows: usize,
+    /// The arrays PETSc works in place on, for a matrix made by [`Matrix::from_csr_owned`]:
+    /// shared with every [`super::Ksp`] that holds the matrix as its operator, so that they
+    /// live as long as PETSc may read them. Never read from Rust.
+    pub(crate) storage: Option<Rc<CsrMatrix>>,
     _petsc: PhantomData<&'p Petsc>,
     _not_send: PhantomData<*const ()>,
 }
@@ -105,6 +110,7 @@ impl<'p> Matrix<'p> {
             raw,
             rows: 0..0,
             global_rows: csr.global_rows,
+            storage: None,
             _petsc: PhantomData,
             _not_send: PhantomData,
         };
@@ -118,6 +124,62 @@ impl<'p> Matrix<'p> {
             )));
         }
         Ok(m)
+    }
+
+    /// As [`Matrix::from_csr`], but taking the CSR arrays: on one rank, with the columns of
+    /// every row in increasing order, PETSc uses them in place (`MatCreateSeqAIJWithArrays`),
+    /// which saves the row-by-row insertion of `MatSeqAIJSetPreallocationCSR` (most of the cost
+    /// of a new matrix each time step). Otherwise the entries are copied as by `from_csr`.
+    ///
+    /// ```
+    /// use mps::petsc::{Matrix, Petsc, Vector};
+    /// use mps::sparse::CsrMatrix;
+    /// let petsc = Petsc::init(&[]).unwrap();
+    /// let a = CsrMatrix { first_row: 0, global_rows: 2, row_ptr: vec![0, 2, 4],
+    ///                     col: vec![0, 1, 0, 1], val: vec![2.0, -1.0, -1.0, 2.0] };
+    /// let m = Matrix::from_csr_owned(&petsc, a).unwrap();
+    /// let x = Vector::from_slice(&petsc, &[1.0, 2.0], 2).unwrap();
+    /// let mut y = Vector::from_slice(&petsc, &[0.0, 0.0], 2).unwrap();
+    /// m.mult(&x, &mut y).unwrap();
+    /// let mut out = [0.0; 2];
+    /// y.copy_to(&mut out).unwrap();
+    /// assert_eq!(out, [0.0, 3.0]);
+    /// ```
+    ///
+    /// Collective: every rank calls it.
+    pub fn from_csr_owned(petsc: &'p Petsc, csr: CsrMatrix) -> Result<Matrix<'p>, PetscError> {
+        csr.validate().map_err(PetscError::InvalidMatrix)?;
+        let sorted = (0..csr.n_rows()).all(|r| {
+            let row = &csr.col[csr.row_ptr[r] as usize..csr.row_ptr[r + 1] as usize];
+            row.windows(2).all(|w| w[0] < w[1])
+        });
+        if petsc.size() != 1 || csr.first_row != 0 || csr.n_rows() == 0 || !sorted {
+            return Self::from_csr(petsc, &csr);
+        }
+        let n = to_int("rows", csr.n_rows())?;
+        let mut csr = csr;
+        // Pointers taken while the arrays are owned here; moving the vectors into the Rc
+        // below does not move their heap buffers.
+        let (i, j, a) = (
+            csr.row_ptr.as_mut_ptr(),
+            csr.col.as_mut_ptr(),
+            csr.val.as_mut_ptr(),
+        );
+        let global_rows = csr.global_rows;
+        let storage = Rc::new(csr);
+        let mut raw: ffi::Mat = std::ptr::null_mut();
+        // SAFETY: one rank, so the communicator is a single process; the arrays are valid for
+        // the lengths `validate` checked, their columns sorted as PETSc requires, and they live
+        // in `storage` as long as the matrix and every KSP that holds it (see `storage`).
+        check(unsafe { ffi::MatCreateSeqAIJWithArrays(comm_world(), n, n, i, j, a, &mut raw) })?;
+        Ok(Matrix {
+            raw,
+            rows: 0..global_rows,
+            global_rows,
+            storage: Some(storage),
+            _petsc: PhantomData,
+            _not_send: PhantomData,
+        })
     }
 
     fn ownership_range(&self) -> Result<Range<usize>, PetscError> {
