@@ -64,6 +64,22 @@ impl Chunk {
         self.indices.clear();
     }
 
+    /// Makes room for about as many entries as the last fill held (the particles move little
+    /// from one step to the next), with an eighth more: growing by doubling while filling
+    /// would leave up to half the storage unused, which in 3D is a good part of the memory.
+    fn reserve_like(&mut self, last: usize) {
+        self.indices.reserve_exact(last + last / 8);
+    }
+
+    /// Gives back storage far beyond what this fill needed (after the first fill, which grew
+    /// by doubling).
+    fn trim(&mut self) {
+        let n = self.indices.len();
+        if self.indices.capacity() > n + n / 4 + 1024 {
+            self.indices.shrink_to(n + n / 8);
+        }
+    }
+
     /// Closes the list of the particle being filled.
     #[inline]
     fn close(&mut self) {
@@ -168,8 +184,11 @@ impl NeighbourList {
             .zip(short.chunks.par_iter_mut())
             .enumerate()
             .for_each(|(c, (long, near))| {
+                let expect = (long.indices.len(), near.indices.len());
                 long.clear();
                 near.clear();
+                long.reserve_like(expect.0);
+                near.reserve_like(expect.1);
                 let first = c * CHUNK;
                 let last = ((c + 1) * CHUNK).min(n_query);
                 for (i, &pi) in positions[first..last].iter().enumerate() {
@@ -197,6 +216,8 @@ impl NeighbourList {
                     long.close();
                     near.close();
                 }
+                long.trim();
+                near.trim();
             });
         Ok(())
     }
@@ -320,7 +341,7 @@ impl NeighbourList {
             .enumerate()
             .for_each(|(c, (vals, chunk))| {
                 vals.clear();
-                vals.reserve(chunk.indices.len());
+                vals.reserve_exact(chunk.indices.len());
                 for k in 0..chunk.offsets.len() - 1 {
                     let i = c * CHUNK + k;
                     let range = chunk.offsets[k] as usize..chunk.offsets[k + 1] as usize;

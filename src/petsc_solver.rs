@@ -62,6 +62,15 @@ impl PressureSolver for PetscPressureSolver<'_> {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, PressureError> {
+        self.solve_owned(a.clone(), b, x)
+    }
+
+    fn solve_owned(
+        &mut self,
+        a: CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError> {
         if a.global_rows == 0 {
             // Every particle is on the free surface (a splash, say): nothing to solve.
             return Ok(SolveStats {
@@ -71,16 +80,17 @@ impl PressureSolver for PetscPressureSolver<'_> {
             });
         }
         let t = Instant::now();
-        let mut m = Matrix::from_csr_owned(self.petsc, a.clone())?;
+        let rows = a.global_rows;
+        let mut m = Matrix::from_csr_owned(self.petsc, a)?;
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
-        if self.rows.is_some_and(|r| r != a.global_rows) {
+        if self.rows.is_some_and(|r| r != rows) {
             self.ksp.reset()?;
         }
-        self.rows = Some(a.global_rows);
+        self.rows = Some(rows);
         self.ksp.set_operators(&m)?;
-        let bv = Vector::from_slice(self.petsc, b, a.global_rows)?;
-        let mut xv = Vector::from_slice(self.petsc, x, a.global_rows)?;
+        let bv = Vector::from_slice(self.petsc, b, rows)?;
+        let mut xv = Vector::from_slice(self.petsc, x, rows)?;
         self.ksp.setup()?;
         let setup_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();

@@ -49,6 +49,17 @@ pub trait PressureSolver {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, PressureError>;
+
+    /// As [`PressureSolver::solve`], handing over the matrix: a solver that can work on its
+    /// arrays in place (PETSc on one rank) saves a copy.
+    fn solve_owned(
+        &mut self,
+        a: CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError> {
+        self.solve(&a, b, x)
+    }
 }
 
 /// Failures of the pressure stage.
@@ -119,16 +130,6 @@ pub fn assemble<const D: usize>(
     }
 }
 
-/// Rows assembled by one task: per row its length, right-hand side and whether it touches a
-/// Dirichlet particle, and the rows' entries one after the other.
-#[derive(Default)]
-struct RowBlock {
-    lengths: Vec<Index>,
-    rhs: Vec<f64>,
-    anchored: Vec<bool>,
-    entries: Vec<(Index, f64)>,
-}
-
 /// Rows per assembly task.
 const ROWS_PER_TASK: usize = 256;
 
@@ -158,74 +159,97 @@ fn assemble_once<const D: usize>(
     let diag_extra = rho_dt2 * m.ppe.compressibility;
     let n0 = m.number_density.n0;
 
-    // Blocks of consecutive rows, each filled by one task into flat buffers and joined in order.
-    let blocks: Vec<RowBlock> = particle
-        .par_chunks(ROWS_PER_TASK)
-        .map(|rows| {
-            let mut block = RowBlock {
-                lengths: Vec::with_capacity(rows.len()),
-                rhs: Vec::with_capacity(rows.len()),
-                anchored: Vec::with_capacity(rows.len()),
-                entries: Vec::with_capacity(rows.len() * 16),
-            };
-            for &i in rows {
+    // Two passes over the pairs, so that the matrix is written in place, in parallel, with no
+    // second copy: the row lengths (one diagonal entry and one per neighbouring unknown), then
+    // the entries into each row's own slice of the arrays.
+    let pairs = |i: usize| {
+        let (js, ws) = neighbours.pairs(weights, i);
+        js.iter()
+            .zip(ws)
+            .map(|(&j, &w)| (j as usize, w))
+            .filter(|&(j, w)| w != OUTSIDE && input.kind[j].has_pressure())
+    };
+    let lengths: Vec<Index> = particle
+        .par_iter()
+        .map(|&i| 1 + pairs(i as usize).filter(|&(j, _)| unknown[j] >= 0).count() as Index)
+        .collect();
+    let mut row_ptr = Vec::with_capacity(particle.len() + 1);
+    row_ptr.push(0 as Index);
+    let mut end = 0 as Index;
+    for &len in &lengths {
+        end += len;
+        row_ptr.push(end);
+    }
+    drop(lengths);
+    let nnz = end as usize;
+    let mut col = vec![0 as Index; nnz];
+    let mut val = vec![0.0; nnz];
+    let mut rhs = vec![0.0; particle.len()];
+    let mut anchored = vec![false; particle.len()];
+
+    // The arrays cut into the blocks of rows of one task each.
+    let mut tasks = Vec::with_capacity(particle.len().div_ceil(ROWS_PER_TASK));
+    {
+        let (mut col, mut val) = (&mut col[..], &mut val[..]);
+        let mut rows = particle.chunks(ROWS_PER_TASK);
+        let mut outs = rhs
+            .chunks_mut(ROWS_PER_TASK)
+            .zip(anchored.chunks_mut(ROWS_PER_TASK));
+        let mut first = 0;
+        while let (Some(rows), Some((b, a))) = (rows.next(), outs.next()) {
+            let last = first + rows.len();
+            let size = (row_ptr[last] - row_ptr[first]) as usize;
+            let (c, rest_c) = std::mem::take(&mut col).split_at_mut(size);
+            let (v, rest_v) = std::mem::take(&mut val).split_at_mut(size);
+            (col, val) = (rest_c, rest_v);
+            tasks.push((rows, c, v, b, a));
+            first = last;
+        }
+    }
+    tasks
+        .into_par_iter()
+        .for_each(|(rows, col, val, rhs, anchored)| {
+            let mut row: Vec<(Index, f64)> = Vec::with_capacity(64);
+            let mut at = 0;
+            for (k, &i) in rows.iter().enumerate() {
                 let i = i as usize;
-                let start = block.entries.len();
+                row.clear();
                 let mut diag = diag_extra;
                 let mut touches_dirichlet = false;
-                let (js, ws) = neighbours.pairs(weights, i);
-                for (&j, &w) in js.iter().zip(ws) {
-                    let j = j as usize;
-                    if w == OUTSIDE || !input.kind[j].has_pressure() {
-                        continue;
-                    }
+                for (j, w) in pairs(i) {
                     let a = coef * w;
                     diag += a;
                     if unknown[j] >= 0 {
-                        block.entries.push((unknown[j], -a));
+                        row.push((unknown[j], -a));
                     } else {
                         touches_dirichlet = true;
                     }
                 }
-                block.entries.push((unknown[i], diag));
+                row.push((unknown[i], diag));
                 // Columns are unique in a row, so the unstable sort is deterministic.
-                block.entries[start..].sort_unstable_by_key(|e| e.0);
-                block.lengths.push((block.entries.len() - start) as Index);
+                row.sort_unstable_by_key(|e| e.0);
+                for (e, (c, v)) in row.iter().zip(col[at..].iter_mut().zip(&mut val[at..])) {
+                    (*c, *v) = *e;
+                }
+                at += row.len();
                 let ns = input.n_star[i];
-                block.rhs.push(match (m.ppe.source, input.n_start) {
+                rhs[k] = match (m.ppe.source, input.n_start) {
                     (Source::KondoKoshizuka, Some(nk)) => {
                         rho_dt2 * ((ns - nk[i]) / n0 + m.ppe.kk_gamma * (nk[i] - n0) / n0)
                     }
                     _ => m.ppe.relaxation * rho_dt2 * (ns - n0) / n0,
-                });
-                block.anchored.push(touches_dirichlet || diag_extra > 0.0);
+                };
+                anchored[k] = touches_dirichlet || diag_extra > 0.0;
             }
-            block
-        })
-        .collect();
-
-    let nnz = blocks.iter().map(|b| b.entries.len()).sum();
-    let mut matrix = CsrMatrix {
+            debug_assert_eq!(at, col.len());
+        });
+    let matrix = CsrMatrix {
         first_row: 0,
         global_rows: particle.len(),
-        row_ptr: Vec::with_capacity(particle.len() + 1),
-        col: Vec::with_capacity(nnz),
-        val: Vec::with_capacity(nnz),
+        row_ptr,
+        col,
+        val,
     };
-    matrix.row_ptr.push(0);
-    let mut rhs = Vec::with_capacity(particle.len());
-    let mut anchored = Vec::with_capacity(particle.len());
-    for block in blocks {
-        let mut end = *matrix.row_ptr.last().unwrap_or(&0);
-        for len in block.lengths {
-            end += len;
-            matrix.row_ptr.push(end);
-        }
-        matrix.col.extend(block.entries.iter().map(|e| e.0));
-        matrix.val.extend(block.entries.iter().map(|e| e.1));
-        rhs.extend(block.rhs);
-        anchored.extend(block.anchored);
-    }
     (
         Ppe {
             matrix,

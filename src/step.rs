@@ -339,9 +339,7 @@ impl<const D: usize> Simulation<D> {
 
         // 2. Collision model.
         let collisions = if m.collision.enabled {
-            t.time(Phase::Collision, || {
-                collide(p, near, m, dt, &mut u, &mut r)
-            })
+            t.time(Phase::Collision, || collide(p, near, m, dt, &mut u, &mut r))
         } else {
             0
         };
@@ -358,7 +356,7 @@ impl<const D: usize> Simulation<D> {
 
         // 4. The PPE, Laplacian model (Eq. 6), assembled in Rust and solved by PETSc, warm
         //    started from the previous pressure.
-        let ppe = t.time(Phase::Assembly, || {
+        let mut ppe = t.time(Phase::Assembly, || {
             let w_laplacian = if m.laplacian == m.number_density {
                 &*w_density
             } else {
@@ -380,8 +378,9 @@ impl<const D: usize> Simulation<D> {
             .iter()
             .map(|&i| p.pressure[i as usize])
             .collect();
+        // The matrix is not needed after the solve: handed over, PETSc works on it in place.
         let solve = solver
-            .solve(&ppe.matrix, &ppe.rhs, &mut x)
+            .solve_owned(std::mem::take(&mut ppe.matrix), &ppe.rhs, &mut x)
             .map_err(|cause| StepError::Solver { step, time, cause })?;
         t.add(Phase::SolverSetup, solve.setup_seconds);
         t.add(Phase::Solve, solve.solve_seconds);
