@@ -13,7 +13,7 @@ use std::time::Instant;
 pub struct PetscPressureSolver<'p> {
     petsc: &'p Petsc,
     ksp: Ksp<'p>,
-    /// Rows of the last matrix: a KSP keeps its sizes until it is reset.
+    /// Rows of the last matrix: a KSP keeps its sizes for good.
     rows: Option<usize>,
 }
 
@@ -85,7 +85,9 @@ impl PressureSolver for PetscPressureSolver<'_> {
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
         if self.rows.is_some_and(|r| r != rows) {
-            self.ksp.reset()?;
+            // A new KSP rather than `KSPReset`: some preconditioners (GAMG) keep inner
+            // solvers of the old size through a reset and then refuse the new matrix.
+            self.ksp = Ksp::new(self.petsc)?;
         }
         self.rows = Some(rows);
         self.ksp.set_operators(&m)?;
