@@ -89,7 +89,7 @@ impl Chunk {
 
 /// Query particles per chunk (a power of two, so finding a particle's chunk is a shift): big
 /// enough to amortise the task, small enough to balance.
-const CHUNK: usize = 512;
+const CHUNK: usize = 128;
 
 impl NeighbourList {
     /// Finds, for each of the first `n_query` particles, every other particle (of all

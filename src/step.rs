@@ -303,7 +303,11 @@ impl<const D: usize> Simulation<D> {
         // One neighbour search, at the largest radius plus a skin, serves every operator: the
         // viscous term walks the long list, the pressure operators a short one cut from it.
         // Only fluid particles need the long list (viscosity), wall particles the short one, and
-        // dummy particles none: no operator is evaluated at them.
+        // dummy particles none: no operator is evaluated at them. The viscous term is evaluated
+        // at the positions of the search, so the fluid particles' long list needs no skin: it
+        // stops at the viscous radius (or the short list's, if larger), while the grid keeps
+        // the search radius, and so the order of every list.
+        let fluid_radius = m.viscous.re.max(m.pressure_search_radius);
         let Lists {
             long: neighbours,
             short: near,
@@ -317,7 +321,7 @@ impl<const D: usize> Simulation<D> {
                 p.n_owned,
                 m.search_radius,
                 |i| match p.kind[i] {
-                    Kind::Fluid => m.search_radius,
+                    Kind::Fluid => fluid_radius,
                     Kind::Wall => m.pressure_search_radius,
                     Kind::Dummy => 0.0,
                 },
