@@ -1,8 +1,10 @@
 //! The pressure equation solved by PETSc: the [`PressureSolver`] the time step uses.
 //!
-//! Each step builds a new PETSc matrix from the step's CSR (its sparsity changes every step) and
-//! hands it to one KSP that lives for the whole run, so the Krylov method, the preconditioner
-//! and their tolerances are whatever the user's PETSc options say, set once.
+//! Each step builds a new PETSc matrix from the step's CSR (its sparsity changes every step; on
+//! one rank PETSc works on the CSR arrays in place, see [`Matrix::from_csr_owned`]) and hands it
+//! to one KSP that lives for the whole run (a new one only when the matrix changes size), so the
+//! Krylov method, the preconditioner and their tolerances are whatever the user's PETSc options
+//! say, set once.
 
 use crate::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
 use crate::pressure::{PressureError, PressureSolver, SolveStats};
