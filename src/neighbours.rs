@@ -68,15 +68,16 @@ impl Chunk {
     /// from one step to the next), with an eighth more: growing by doubling while filling
     /// would leave up to half the storage unused, which in 3D is a good part of the memory.
     fn reserve_like(&mut self, last: usize) {
-        self.indices.reserve_exact(last + last / 8);
+        // With room for the candidates of one run of cells written past the end.
+        self.indices.reserve_exact(last + last / 8 + 1024);
     }
 
     /// Gives back storage far beyond what this fill needed (after the first fill, which grew
     /// by doubling).
     fn trim(&mut self) {
         let n = self.indices.len();
-        if self.indices.capacity() > n + n / 4 + 1024 {
-            self.indices.shrink_to(n + n / 8);
+        if self.indices.capacity() > n + n / 4 + 2048 {
+            self.indices.shrink_to(n + n / 8 + 1024);
         }
     }
 
@@ -201,16 +202,24 @@ impl NeighbourList {
                             let Some(run) = grid.run(&ci, off) else {
                                 continue;
                             };
+                            // Without branches: whether a candidate is in is a coin toss the
+                            // processor cannot predict, so every candidate is written at the
+                            // list's end and the end moves on only for those in.
+                            let (mut a, mut b) = (long.indices.len(), near.indices.len());
+                            long.indices.resize(a + run.len(), 0);
+                            near.indices.resize(b + run.len(), 0);
+                            let (la, nb) = (&mut long.indices[..], &mut near.indices[..]);
                             for (&j, pj) in grid.sorted[run.clone()].iter().zip(&grid.position[run])
                             {
                                 let d2 = (pj - pi).norm_squared();
-                                if d2 < r2 && j as usize != i {
-                                    long.indices.push(j);
-                                    if d2 < rs2 {
-                                        near.indices.push(j);
-                                    }
-                                }
+                                let inside = (d2 < r2) & (j as usize != i);
+                                la[a] = j;
+                                a += inside as usize;
+                                nb[b] = j;
+                                b += (inside & (d2 < rs2)) as usize;
                             }
+                            long.indices.truncate(a);
+                            near.indices.truncate(b);
                         }
                     }
                     long.close();
