@@ -171,7 +171,6 @@ impl NeighbourList {
         // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the area
         // hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as many).
         let grid = CellGrid::new(positions, 0.5 * radius)?;
-        let runs = grid.leading_offsets();
         let n_chunks = n_query.div_ceil(CHUNK);
         self.reset(n_chunks, radius);
         short.reset(n_chunks, r_short);
@@ -197,11 +196,13 @@ impl NeighbourList {
                     let ri = radius_of(i).min(radius);
                     if ri > 0.0 {
                         let r2 = ri * ri;
-                        let ci = grid.cell_coords(&pi);
-                        for off in &runs {
-                            let Some(run) = grid.run(&ci, off) else {
-                                continue;
-                            };
+                        // The cells within reach of this particle's own radius (3 a side
+                        // for a wall particle's short radius, up to 5 for the long one), scanned
+                        // as runs along the last axis, in the grid's order.
+                        let (lo, hi) = grid.reach(&pi, ri);
+                        let mut s = lo;
+                        loop {
+                            let run = grid.run(&s, hi[D - 1]);
                             // Without branches: whether a candidate is in is a coin toss the
                             // processor cannot predict, so every candidate is written at the
                             // list's end and the end moves on only for those in.
@@ -220,6 +221,9 @@ impl NeighbourList {
                             }
                             long.indices.truncate(a);
                             near.indices.truncate(b);
+                            if !next_row(&mut s, &lo, &hi) {
+                                break;
+                            }
                         }
                     }
                     long.close();
@@ -370,6 +374,20 @@ impl NeighbourList {
     }
 }
 
+/// Steps the leading `D − 1` coordinates of `s` to the next row of cells of the box `lo..=hi`,
+/// in lexicographic order like an odometer; false once every row has been visited.
+#[inline]
+fn next_row<const D: usize>(s: &mut [usize; D], lo: &[usize; D], hi: &[usize; D]) -> bool {
+    for d in (0..D - 1).rev() {
+        if s[d] < hi[d] {
+            s[d] += 1;
+            return true;
+        }
+        s[d] = lo[d];
+    }
+    false
+}
+
 /// Particles counting-sorted into cubic cells.
 struct CellGrid<const D: usize> {
     origin: VecD<D>,
@@ -473,42 +491,34 @@ impl<const D: usize> CellGrid<D> {
             .fold(0, |idx, (&c, &n)| idx * n + c)
     }
 
-    /// The `5^(D−1)` offsets in {-2, …, 2} of the leading `D − 1` axes, in lexicographic
-    /// order (the last entry, unused, is 0): each gives one run of cells along the last axis.
-    fn leading_offsets(&self) -> Vec<[i64; D]> {
-        let n = 5usize.pow(D as u32 - 1);
-        let mut out = Vec::with_capacity(n);
-        for k in 0..n {
-            let mut off = [0i64; D];
-            let mut rest = k;
-            for d in (0..D - 1).rev() {
-                off[d] = (rest % 5) as i64 - 2;
-                rest /= 5;
-            }
-            out.push(off);
+    /// The cells, per axis from `lo` to `hi` (inclusive), that may hold a particle closer to
+    /// `p` than `r` (≤ two cell widths): never more than the two cells either side of `p`'s
+    /// own. A margin of a millionth of a cell keeps a neighbour on a cell boundary in; a cell
+    /// too many only costs its distance tests, and skipped cells hold no neighbour, so the lists
+    /// and their order are those of the full `5^D` scan.
+    #[inline]
+    fn reach(&self, p: &VecD<D>, r: f64) -> ([usize; D], [usize; D]) {
+        let c = self.cell_coords(p);
+        let (mut lo, mut hi) = ([0usize; D], [0usize; D]);
+        let span = r / self.width;
+        for d in 0..D {
+            let x = (p[d] - self.origin[d]) / self.width;
+            let a = (x - span - 1e-6).floor().max(0.0) as usize;
+            let b = (x + span + 1e-6).floor().max(0.0) as usize;
+            lo[d] = a.max(c[d].saturating_sub(2));
+            hi[d] = b.min(c[d] + 2).min(self.dims[d] - 1);
+            lo[d] = lo[d].min(hi[d]);
         }
-        out
+        (lo, hi)
     }
 
-    /// The range of `sorted` holding the cells at `c + off` on the leading axes and within two
-    /// cells of `c` on the last: consecutive cells, so one run, in the order a cell-by-cell
-    /// scan in lexicographic order would visit them.
+    /// The range of `sorted` holding the cells from `s` to `s` with its last coordinate
+    /// replaced by `last`: consecutive cells, so one run.
     #[inline]
-    fn run(&self, c: &[usize; D], off: &[i64; D]) -> Option<std::ops::Range<usize>> {
-        let mut s = [0usize; D];
-        for d in 0..D - 1 {
-            let k = c[d] as i64 + off[d];
-            if k < 0 || k >= self.dims[d] as i64 {
-                return None;
-            }
-            s[d] = k as usize;
-        }
-        let last = D - 1;
-        s[last] = c[last].saturating_sub(2);
-        let first = self.linear(&s);
-        s[last] = (c[last] + 2).min(self.dims[last] - 1);
-        let end = self.linear(&s) + 1;
-        Some(self.cell_start[first] as usize..self.cell_start[end] as usize)
+    fn run(&self, s: &[usize; D], last: usize) -> std::ops::Range<usize> {
+        let first = self.linear(s);
+        let end = first + (last + 1 - s[D - 1]);
+        self.cell_start[first] as usize..self.cell_start[end] as usize
     }
 }
 
