@@ -1,8 +1,9 @@
 //! The pressure equation solved by PETSc: the [`PressureSolver`] the time step uses.
 //!
-//! Each step builds a new PETSc matrix from the step's CSR (its sparsity changes every step) and
-//! hands it to one KSP that lives for the whole run, so the Krylov method, the preconditioner
-//! and their tolerances are whatever the user's PETSc options say, set once.
+//! Each step builds a new PETSc matrix from the step's CSR (its sparsity changes every step; on
+//! one rank PETSc works on the CSR arrays in place, see [`Matrix::from_csr_owned`]) and hands it
+//! to a KSP made from the options database (afresh each step: see `solve_owned`), so the Krylov
+//! method, the preconditioner and their tolerances are whatever the user's PETSc options say.
 
 use crate::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
 use crate::pressure::{PressureError, PressureSolver, SolveStats};
@@ -62,6 +63,15 @@ impl PressureSolver for PetscPressureSolver<'_> {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, PressureError> {
+        self.solve_owned(a.clone(), b, x)
+    }
+
+    fn solve_owned(
+        &mut self,
+        a: CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError> {
         if a.global_rows == 0 {
             // Every particle is on the free surface (a splash, say): nothing to solve.
             return Ok(SolveStats {
@@ -71,7 +81,8 @@ impl PressureSolver for PetscPressureSolver<'_> {
             });
         }
         let t = Instant::now();
-        let mut m = Matrix::from_csr(self.petsc, a)?;
+        let rows = a.global_rows;
+        let mut m = Matrix::from_csr_owned(self.petsc, a)?;
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
         // Each step's matrix is new, with its own sparsity (and often size). A KSP keeps its
@@ -82,10 +93,10 @@ impl PressureSolver for PetscPressureSolver<'_> {
         if self.rows.is_some() {
             self.ksp = Ksp::new(self.petsc)?;
         }
-        self.rows = Some(a.global_rows);
+        self.rows = Some(rows);
         self.ksp.set_operators(&m)?;
-        let bv = Vector::from_slice(self.petsc, b, a.global_rows)?;
-        let mut xv = Vector::from_slice(self.petsc, x, a.global_rows)?;
+        let bv = Vector::from_slice(self.petsc, b, rows)?;
+        let mut xv = Vector::from_slice(self.petsc, x, rows)?;
         self.ksp.setup()?;
         let setup_seconds = t.elapsed().as_secs_f64();
         let t = Instant::now();

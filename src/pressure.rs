@@ -16,7 +16,8 @@
 
 use crate::case::Source;
 use crate::model::Model;
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{NeighbourList, PairValues};
+use crate::operators::OUTSIDE;
 use crate::particles::{Kind, VecD};
 use crate::sparse::{CsrMatrix, Index};
 use rayon::prelude::*;
@@ -48,6 +49,17 @@ pub trait PressureSolver {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, PressureError>;
+
+    /// As [`PressureSolver::solve`], handing over the matrix: a solver that can work on its
+    /// arrays in place (PETSc on one rank) saves a copy.
+    fn solve_owned(
+        &mut self,
+        a: CsrMatrix,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, PressureError> {
+        self.solve(&a, b, x)
+    }
 }
 
 /// Failures of the pressure stage.
@@ -87,17 +99,20 @@ pub struct PpeInput<'a, const D: usize> {
     pub n_owned: usize,
 }
 
-/// Assembles the PPE, applying the cluster guard when the case asks for it.
+/// Assembles the PPE, applying the cluster guard when the case asks for it. `weights` are those
+/// of the Laplacian's kernel for the pairs of `neighbours` at `input.position`
+/// ([`crate::operators::pair_weights`]).
 pub fn assemble<const D: usize>(
     input: &PpeInput<D>,
     neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
     m: &Model<D>,
     dt: f64,
 ) -> Ppe {
     let mut surface = input.surface.to_vec();
     let mut guarded = 0;
     loop {
-        let (ppe, anchored) = assemble_once(input, &surface, neighbours, m, dt);
+        let (ppe, anchored) = assemble_once(input, &surface, neighbours, weights, m, dt);
         if !m.ppe.cluster_guard || m.ppe.compressibility > 0.0 {
             return ppe;
         }
@@ -115,15 +130,15 @@ pub fn assemble<const D: usize>(
     }
 }
 
-/// One row of the PPE as assembled: its entries (column, value), its right-hand side, and
-/// whether it touches a Dirichlet particle.
-type AssembledRow = (Vec<(Index, f64)>, f64, bool);
+/// Rows per assembly task.
+const ROWS_PER_TASK: usize = 256;
 
 /// One assembly; also says, per row, whether it touches a Dirichlet particle.
 fn assemble_once<const D: usize>(
     input: &PpeInput<D>,
     surface: &[bool],
     neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
     m: &Model<D>,
     dt: f64,
 ) -> (Ppe, Vec<bool>) {
@@ -144,62 +159,97 @@ fn assemble_once<const D: usize>(
     let diag_extra = rho_dt2 * m.ppe.compressibility;
     let n0 = m.number_density.n0;
 
-    let rows: Vec<AssembledRow> = particle
+    // Two passes over the pairs, so that the matrix is written in place, in parallel, with no
+    // second copy: the row lengths (one diagonal entry and one per neighbouring unknown), then
+    // the entries into each row's own slice of the arrays.
+    let pairs = |i: usize| {
+        let (js, ws) = neighbours.pairs(weights, i);
+        js.iter()
+            .zip(ws)
+            .map(|(&j, &w)| (j as usize, w))
+            .filter(|&(j, w)| w != OUTSIDE && input.kind[j].has_pressure())
+    };
+    let lengths: Vec<Index> = particle
         .par_iter()
-        .map(|&i| {
-            let i = i as usize;
-            let pi = input.position[i];
-            let mut diag = diag_extra;
-            let mut touches_dirichlet = false;
-            let mut entries: Vec<(Index, f64)> = Vec::with_capacity(32);
-            for &j in neighbours.of(i) {
-                let j = j as usize;
-                if !input.kind[j].has_pressure() {
-                    continue;
-                }
-                if let Some((w, _)) = k.weight_at(&(input.position[j] - pi)) {
+        .map(|&i| 1 + pairs(i as usize).filter(|&(j, _)| unknown[j] >= 0).count() as Index)
+        .collect();
+    let mut row_ptr = Vec::with_capacity(particle.len() + 1);
+    row_ptr.push(0 as Index);
+    let mut end = 0 as Index;
+    for &len in &lengths {
+        end += len;
+        row_ptr.push(end);
+    }
+    drop(lengths);
+    let nnz = end as usize;
+    let mut col = vec![0 as Index; nnz];
+    let mut val = vec![0.0; nnz];
+    let mut rhs = vec![0.0; particle.len()];
+    let mut anchored = vec![false; particle.len()];
+
+    // The arrays cut into the blocks of rows of one task each.
+    let mut tasks = Vec::with_capacity(particle.len().div_ceil(ROWS_PER_TASK));
+    {
+        let (mut col, mut val) = (&mut col[..], &mut val[..]);
+        let mut rows = particle.chunks(ROWS_PER_TASK);
+        let mut outs = rhs
+            .chunks_mut(ROWS_PER_TASK)
+            .zip(anchored.chunks_mut(ROWS_PER_TASK));
+        let mut first = 0;
+        while let (Some(rows), Some((b, a))) = (rows.next(), outs.next()) {
+            let last = first + rows.len();
+            let size = (row_ptr[last] - row_ptr[first]) as usize;
+            let (c, rest_c) = std::mem::take(&mut col).split_at_mut(size);
+            let (v, rest_v) = std::mem::take(&mut val).split_at_mut(size);
+            (col, val) = (rest_c, rest_v);
+            tasks.push((rows, c, v, b, a));
+            first = last;
+        }
+    }
+    tasks
+        .into_par_iter()
+        .for_each(|(rows, col, val, rhs, anchored)| {
+            let mut row: Vec<(Index, f64)> = Vec::with_capacity(64);
+            let mut at = 0;
+            for (k, &i) in rows.iter().enumerate() {
+                let i = i as usize;
+                row.clear();
+                let mut diag = diag_extra;
+                let mut touches_dirichlet = false;
+                for (j, w) in pairs(i) {
                     let a = coef * w;
                     diag += a;
                     if unknown[j] >= 0 {
-                        entries.push((unknown[j], -a));
+                        row.push((unknown[j], -a));
                     } else {
                         touches_dirichlet = true;
                     }
                 }
-            }
-            entries.push((unknown[i], diag));
-            entries.sort_unstable_by_key(|e| e.0);
-            let ns = input.n_star[i];
-            let b = match (m.ppe.source, input.n_start) {
-                (Source::KondoKoshizuka, Some(nk)) => {
-                    rho_dt2 * ((ns - nk[i]) / n0 + m.ppe.kk_gamma * (nk[i] - n0) / n0)
+                row.push((unknown[i], diag));
+                // Columns are unique in a row, so the unstable sort is deterministic.
+                row.sort_unstable_by_key(|e| e.0);
+                for (e, (c, v)) in row.iter().zip(col[at..].iter_mut().zip(&mut val[at..])) {
+                    (*c, *v) = *e;
                 }
-                _ => m.ppe.relaxation * rho_dt2 * (ns - n0) / n0,
-            };
-            (entries, b, touches_dirichlet || diag_extra > 0.0)
-        })
-        .collect();
-
-    let nnz = rows.iter().map(|r| r.0.len()).sum();
-    let mut matrix = CsrMatrix {
+                at += row.len();
+                let ns = input.n_star[i];
+                rhs[k] = match (m.ppe.source, input.n_start) {
+                    (Source::KondoKoshizuka, Some(nk)) => {
+                        rho_dt2 * ((ns - nk[i]) / n0 + m.ppe.kk_gamma * (nk[i] - n0) / n0)
+                    }
+                    _ => m.ppe.relaxation * rho_dt2 * (ns - n0) / n0,
+                };
+                anchored[k] = touches_dirichlet || diag_extra > 0.0;
+            }
+            debug_assert_eq!(at, col.len());
+        });
+    let matrix = CsrMatrix {
         first_row: 0,
         global_rows: particle.len(),
-        row_ptr: Vec::with_capacity(particle.len() + 1),
-        col: Vec::with_capacity(nnz),
-        val: Vec::with_capacity(nnz),
+        row_ptr,
+        col,
+        val,
     };
-    matrix.row_ptr.push(0);
-    let mut rhs = Vec::with_capacity(particle.len());
-    let mut anchored = Vec::with_capacity(particle.len());
-    for (entries, b, a) in rows {
-        for (c, v) in entries {
-            matrix.col.push(c);
-            matrix.val.push(v);
-        }
-        matrix.row_ptr.push(matrix.col.len() as Index);
-        rhs.push(b);
-        anchored.push(a);
-    }
     (
         Ppe {
             matrix,
