@@ -323,8 +323,16 @@ pub fn decimate(points: &[(f64, f64)], columns: usize) -> Vec<(f64, f64)> {
             end += 1;
         }
         let run = &points[k..end];
-        let lo = run.iter().enumerate().min_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|p| p.0);
-        let hi = run.iter().enumerate().max_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|p| p.0);
+        let lo = run
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            .map(|p| p.0);
+        let hi = run
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            .map(|p| p.0);
         let mut keep = vec![0, run.len() - 1];
         keep.extend(lo);
         keep.extend(hi);
