@@ -140,8 +140,11 @@ impl Signal {
         let (mut lo, mut hi) = (0usize, 0usize);
         let (mut sum, mut weight) = (0.0, 0.0);
         let mut out = Vec::with_capacity(n);
+        // A hair of tolerance at the edges, so that samples at the window's ends are taken on
+        // both sides alike (evenly spaced times are not exact in binary).
+        let eps = 1e-9 * width;
         for i in 0..n {
-            let (a, b) = (self.t[i] - 0.5 * width, self.t[i] + 0.5 * width);
+            let (a, b) = (self.t[i] - 0.5 * width - eps, self.t[i] + 0.5 * width + eps);
             while hi < n && self.t[hi] <= b {
                 sum += w[hi] * self.v[hi];
                 weight += w[hi];

@@ -1025,12 +1025,13 @@ fn frames_near(dir: &Path, times: &[f64]) -> Result<Vec<(f64, Frame)>, StudyErro
 /// }
 /// // Hydrostatic: smooth.
 /// assert!(roughness(&f, l0).unwrap() < 1e-9);
-/// // ±100 Pa from particle to particle on top of it: rough, by about that much.
+/// // A checkerboard of ±100 Pa on top of it: of the 12 neighbours within 2.1 l0, the 4 nearest
+/// // are of the other sign and 8 of the same, so each particle is 100 (1 − 4/12) Pa off.
 /// for (k, p) in f.pressure.iter_mut().enumerate() {
 ///     *p += if (k + k / 20) % 2 == 0 { 100.0 } else { -100.0 };
 /// }
 /// let r = roughness(&f, l0).unwrap();
-/// assert!(r > 100.0 && r < 200.0, "{r}");
+/// assert!((r - 200.0 / 3.0).abs() < 1e-6, "{r}");
 /// ```
 pub fn roughness(frame: &Frame, l0: f64) -> Option<f64> {
     let reach = 2.1 * l0;
