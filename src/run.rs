@@ -101,6 +101,13 @@ pub fn front<const D: usize>(sim: &Simulation<D>) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The dam break's scales: the column width a (the fluid block's x size, m) and the factor
+/// √(2g/a) that makes simulated time t Martin & Moyce's T (1/s).
+pub fn front_scales(case: &Case) -> (f64, f64) {
+    let a = case.geometry.fluid[0];
+    (a, (2.0 * case.physics.g() / a).sqrt())
+}
+
 /// What a finished (or stopped) run reports.
 #[derive(Debug, Clone, Default)]
 pub struct RunSummary {
@@ -177,12 +184,6 @@ impl Recorder {
             .collect()
     }
 
-    fn scales(case: &Case) -> (f64, f64) {
-        let g = case.physics.g();
-        let a = case.geometry.fluid[0];
-        (a, (2.0 * g / a).sqrt())
-    }
-
     /// Creates the histories in a prepared, empty output folder and writes the first frame.
     pub fn create<const D: usize>(
         plan: OutputPlan,
@@ -191,7 +192,7 @@ impl Recorder {
         probes: &Probes,
     ) -> Result<Recorder, RunError> {
         let d = &plan.dir;
-        let (a, t_scale) = Self::scales(case);
+        let (a, t_scale) = front_scales(case);
         let mut r = Recorder {
             steps: CsvHistory::create(&d.join("steps.csv"), &STEPS_HEADER)?,
             probes: CsvHistory::create(&d.join("probes.csv"), &Self::probe_header(probes))?,
@@ -221,7 +222,7 @@ impl Recorder {
         checkpoint: &output::Checkpoint,
     ) -> Result<Recorder, RunError> {
         let d = &plan.dir;
-        let (a, t_scale) = Self::scales(case);
+        let (a, t_scale) = front_scales(case);
         let reopen = |name: &str, header: &[&str]| -> Result<CsvHistory, RunError> {
             let mut h = CsvHistory::open_append(&d.join(name), header)?;
             h.truncate_after(checkpoint.time)?;

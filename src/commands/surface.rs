@@ -71,15 +71,7 @@ fn frames(args: &FrameArgs) -> anyhow::Result<(Case, Vec<(usize, PvdEntry)>)> {
     let mut chosen: Vec<usize> = if !args.times.is_empty() {
         args.times
             .iter()
-            .map(|&t| {
-                (0..entries.len())
-                    .min_by(|&a, &b| {
-                        (entries[a].time - t)
-                            .abs()
-                            .total_cmp(&(entries[b].time - t).abs())
-                    })
-                    .expect("not empty")
-            })
+            .map(|&t| pvd.nearest(t).expect("not empty"))
             .collect()
     } else if !args.frames.is_empty() {
         for &f in &args.frames {

@@ -449,6 +449,15 @@ impl Pvd {
         &self.entries
     }
 
+    /// The index of the entry whose time is nearest `t` (`None` when there are none).
+    pub fn nearest(&self, t: f64) -> Option<usize> {
+        (0..self.entries.len()).min_by(|&a, &b| {
+            (self.entries[a].time - t)
+                .abs()
+                .total_cmp(&(self.entries[b].time - t).abs())
+        })
+    }
+
     /// Lists `file` (relative to the `.pvd` file's folder) at `time` and rewrites the collection.
     pub fn push(&mut self, time: f64, file: &str) -> Result<(), OutputError> {
         let rounded = self.round(time);

@@ -10,7 +10,7 @@ pub mod solvers;
 
 use std::path::{Path, PathBuf};
 
-use crate::output::{write_atomic_bytes, OutputError};
+use crate::output::{read_vtu, write_atomic_bytes, Frame, OutputError, RunRecord, RUN_JSON};
 use crate::plot::PlotError;
 
 /// Why a study could not read its runs or write its results.
@@ -59,6 +59,18 @@ pub enum StudyError {
     /// A free-surface render failed.
     #[error(transparent)]
     Surface(#[from] crate::surface::SurfaceError),
+}
+
+/// A run's `run.json`.
+fn read_record(dir: &Path) -> Result<RunRecord, StudyError> {
+    let path = dir.join(RUN_JSON);
+    RunRecord::read(&path).map_err(|source| StudyError::Record { path, source })
+}
+
+/// A run's particle file `file` (relative to its folder `dir`).
+fn read_frame(dir: &Path, file: &str) -> Result<Frame, StudyError> {
+    let path = dir.join(file);
+    read_vtu(&path).map_err(|source| StudyError::Record { path, source })
 }
 
 /// Writes text atomically.

@@ -15,11 +15,11 @@
 use std::path::{Path, PathBuf};
 
 use super::history::{grid, quantile, Signal, Table};
-use super::{cell, csv_number, markdown_table, relative, write_text, StudyError};
-use crate::case::Case;
-use crate::output::{
-    read_vtu, Frame, Pvd, RunRecord, RunStatus, DUMMY, FLUID, PVD_FILE, RUN_JSON, WALL,
+use super::{
+    cell, csv_number, markdown_table, read_frame, read_record, relative, write_text, StudyError,
 };
+use crate::case::Case;
+use crate::output::{Frame, Pvd, RunStatus, DUMMY, FLUID, PVD_FILE, WALL};
 use crate::plot::{draw_line_plots, draw_particles, LinePlot, ParticlePlot, Series, Style};
 use crate::surface::{render_povray, surface_stem, write_frame_surface, FrameSurface};
 use crate::validation::{front_rms_error, MARTIN_MOYCE};
@@ -161,11 +161,7 @@ impl Outcome {
     /// Reads a variant's run folder (`run.json`, `steps.csv`, `probes.csv`, `front.csv`, and
     /// every particle file after t = 0 for the field's [`roughness`] at spacing `l0`).
     pub fn load(variant: Variant, dir: &Path, l0: f64) -> Result<Outcome, StudyError> {
-        let record_path = dir.join(RUN_JSON);
-        let record = RunRecord::read(&record_path).map_err(|source| StudyError::Record {
-            path: record_path,
-            source,
-        })?;
+        let record = read_record(dir)?;
         let steps = Table::read(&dir.join("steps.csv"))?;
         let its = steps.column("ksp_iterations")?;
         let probes_table = Table::read(&dir.join("probes.csv"))?;
@@ -192,10 +188,7 @@ impl Outcome {
         let mut rough = Vec::new();
         if let Ok(pvd) = Pvd::read(&dir.join(PVD_FILE)) {
             for e in pvd.entries().iter().filter(|e| e.time > 0.0) {
-                let path = dir.join(&e.file);
-                let frame =
-                    read_vtu(&path).map_err(|source| StudyError::Record { path, source })?;
-                rough.extend(roughness(&frame, l0));
+                rough.extend(roughness(&read_frame(dir, &e.file)?, l0));
             }
         }
         Ok(Outcome {
@@ -564,16 +557,12 @@ impl PaperStudy {
             colour: 6,
             faint: false,
         });
-        let t_scale = self
-            .outcomes
-            .iter()
-            .find(|o| o.front.len() > 1 && o.front_t.t.len() > 1)
-            .map(|o| o.front[1].0 / o.front_t.t[1]);
+        let (_, t_scale) = crate::run::front_scales(&self.case);
         let plot = LinePlot {
             title: "Leading edge".into(),
             x_label: "T = t √(2g/a)".into(),
             y_label: "Z = z/a".into(),
-            x_range: Some((0.0, t_scale.map_or(3.5, |s| s * self.case.run.end_time))),
+            x_range: Some((0.0, t_scale * self.case.run.end_time)),
             series,
             ..LinePlot::default()
         };
@@ -585,7 +574,7 @@ impl PaperStudy {
         }
         csv.push('\n');
         for t in grid(self.case.run.end_time, CSV_INTERVAL) {
-            csv += &format!("{t:.3},{}", csv_number(t_scale.map(|s| s * t)));
+            csv += &format!("{t:.3},{}", csv_number(Some(t_scale * t)));
             for o in &self.outcomes {
                 csv += &format!(",{}", csv_number(o.front_t.at(t)));
             }
@@ -985,19 +974,13 @@ fn frames_near(dir: &Path, times: &[f64]) -> Result<Vec<(f64, Frame)>, StudyErro
     };
     let mut out = Vec::new();
     for &t in times {
-        let Some(e) = pvd
-            .entries()
-            .iter()
-            .min_by(|a, b| (a.time - t).abs().total_cmp(&(b.time - t).abs()))
-        else {
+        let Some(e) = pvd.nearest(t).map(|k| &pvd.entries()[k]) else {
             continue;
         };
         if (e.time - t).abs() > 0.005 {
             continue;
         }
-        let path = dir.join(&e.file);
-        let frame = read_vtu(&path).map_err(|source| StudyError::Record { path, source })?;
-        out.push((t, frame));
+        out.push((t, read_frame(dir, &e.file)?));
     }
     Ok(out)
 }
@@ -1136,18 +1119,11 @@ pub fn render_surfaces(
     };
     let mut out = Vec::new();
     for &t in times {
-        let Some((index, e)) = pvd
-            .entries()
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1.time - t).abs().total_cmp(&(b.1.time - t).abs()))
-        else {
+        let Some(index) = pvd.nearest(t) else {
             continue;
         };
-        let frame = read_vtu(&outcome.dir.join(&e.file)).map_err(|source| StudyError::Record {
-            path: outcome.dir.join(&e.file),
-            source,
-        })?;
+        let e = &pvd.entries()[index];
+        let frame = read_frame(&outcome.dir, &e.file)?;
         if !frame.particle_type.contains(&FLUID) {
             continue;
         }

@@ -11,9 +11,9 @@
 use std::path::{Path, PathBuf};
 
 use super::history::Table;
-use super::{cell, csv_number, markdown_table, relative, write_text, StudyError};
+use super::{cell, csv_number, markdown_table, read_record, relative, write_text, StudyError};
 use crate::case::Case;
-use crate::output::{RunRecord, RunStatus, RUN_JSON};
+use crate::output::{RunRecord, RunStatus};
 use crate::plot::{draw_line_plots, LinePlot, Series, Style};
 
 /// One solver: PETSc options, with a label for tables and a name for folders.
@@ -208,11 +208,7 @@ impl SolverOutcome {
         start_step: u64,
         before: Option<&RunRecord>,
     ) -> Result<SolverOutcome, StudyError> {
-        let record_path = dir.join(RUN_JSON);
-        let record = RunRecord::read(&record_path).map_err(|source| StudyError::Record {
-            path: record_path,
-            source,
-        })?;
+        let record = read_record(dir)?;
         let table = Table::read(&dir.join("steps.csv"))?;
         let step = table.column("step")?;
         let keep: Vec<bool> = step.iter().map(|&s| s > start_step as f64).collect();
