@@ -13,9 +13,8 @@ use std::time::Instant;
 /// PETSc's KSP as the pressure solver.
 pub struct PetscPressureSolver<'p> {
     petsc: &'p Petsc,
+    /// The KSP of the last solve (made in `new`, so that [`Self::types`] can be asked first).
     ksp: Ksp<'p>,
-    /// Rows of the last matrix (`None` before the first solve).
-    rows: Option<usize>,
 }
 
 impl From<PetscError> for PressureError {
@@ -46,7 +45,6 @@ impl<'p> PetscPressureSolver<'p> {
         Ok(PetscPressureSolver {
             petsc,
             ksp: Ksp::new(petsc)?,
-            rows: None,
         })
     }
 
@@ -90,10 +88,7 @@ impl PressureSolver for PetscPressureSolver<'_> {
         // solvers keep their sizes even through KSPReset and fail on the next step ("Cannot
         // change local size of Amat after use"). So the KSP is made afresh from the options
         // each step; its preconditioner would be rebuilt from nothing anyway.
-        if self.rows.is_some() {
-            self.ksp = Ksp::new(self.petsc)?;
-        }
-        self.rows = Some(rows);
+        self.ksp = Ksp::new(self.petsc)?;
         self.ksp.set_operators(&m)?;
         let bv = Vector::from_slice(self.petsc, b, rows)?;
         let mut xv = Vector::from_slice(self.petsc, x, rows)?;

@@ -91,16 +91,6 @@ impl<'p> Ksp<'p> {
         Ok(())
     }
 
-    /// Frees the operators and the preconditioner's data, keeping the type and options, so
-    /// that the next `set_operators` may bring a matrix of another size (the MPS pressure
-    /// matrix changes size whenever particles reach or leave the free surface). Collective.
-    pub fn reset(&mut self) -> Result<(), PetscError> {
-        // SAFETY: valid KSP.
-        check(unsafe { ffi::KSPReset(self.raw) })?;
-        self.storage = None;
-        Ok(())
-    }
-
     /// Builds the preconditioner now (otherwise the first `solve` does), so its cost can be
     /// timed apart from the iterations. Collective.
     pub fn setup(&mut self) -> Result<(), PetscError> {
