@@ -5,6 +5,9 @@
 //! Each run is a subprocess (PETSc is initialised once per process; tests are threads), so the
 //! test harness runs two of them at a time on a two-core machine.
 
+mod common;
+
+use common::csv;
 use mps::output::{read_vtu, Pvd, FLUID};
 use mps::validation::front_rms_error;
 use std::path::{Path, PathBuf};
@@ -37,16 +40,6 @@ fn run(name: &str, args: &[&str]) -> PathBuf {
         String::from_utf8_lossy(&o.stderr)
     );
     dir
-}
-
-fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
 }
 
 /// (T, Z) of `front.csv`.

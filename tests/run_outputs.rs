@@ -10,6 +10,9 @@
 //! The pyvista/VTK part needs `MPS_PYTHON` (a Python with pyvista and vtk, e.g. the virtual
 //! environment `make test` creates); without it that part prints `skipped: MPS_PYTHON not set`.
 
+mod common;
+
+use common::csv;
 use std::collections::BTreeMap;
 use std::ffi::OsStr;
 use std::fs;
@@ -151,17 +154,6 @@ fn newest_checkpoint(dir: &Path) -> (u64, PathBuf) {
         .into_iter()
         .next()
         .unwrap_or_else(|| panic!("no checkpoint in {}", dir.display()))
-}
-
-/// A CSV history as a header and rows of fields.
-fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
 }
 
 /// Asserts that the final state of run `dir` is that of the reference run, bit for bit: the

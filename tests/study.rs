@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{mps, text};
+use common::{csv, mps, text};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -54,37 +54,6 @@ fn check_png(path: &Path) {
         pixels.len(),
         colours.len()
     );
-}
-
-/// The fields of a CSV line (RFC 4180 quoting: `"a, b"`, `""` for a quote).
-fn fields(line: &str) -> Vec<String> {
-    let mut out = vec![String::new()];
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                chars.next();
-                out.last_mut().unwrap().push('"');
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(String::new()),
-            (c, _) => out.last_mut().unwrap().push(c),
-        }
-    }
-    out
-}
-
-/// Rows of a CSV file: the header's names, then every row with as many fields.
-fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = t.lines();
-    let header = fields(lines.next().unwrap());
-    let rows: Vec<Vec<String>> = lines.map(fields).collect();
-    for (i, r) in rows.iter().enumerate() {
-        assert_eq!(r.len(), header.len(), "{} row {}", path.display(), i + 1);
-    }
-    (header, rows)
 }
 
 /// The rows of the first Markdown table after `heading`.
