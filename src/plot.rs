@@ -112,16 +112,16 @@ pub struct LinePlot {
 }
 
 impl LinePlot {
+    /// Whether a point can be drawn on these axes (finite, and positive on a log axis).
+    fn drawable(&self, (x, y): (f64, f64)) -> bool {
+        x.is_finite() && y.is_finite() && (!self.log_x || x > 0.0) && (!self.log_y || y > 0.0)
+    }
+
     fn finite_points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
         self.series
             .iter()
             .flat_map(|s| s.points.iter().copied())
-            .filter(|&(x, y)| {
-                x.is_finite()
-                    && y.is_finite()
-                    && (!self.log_x || x > 0.0)
-                    && (!self.log_y || y > 0.0)
-            })
+            .filter(|&p| self.drawable(p))
     }
 
     /// The axis ranges: given, or the data's extent with a margin (a decade's tenth on log axes).
@@ -241,12 +241,7 @@ where
             .points
             .iter()
             .copied()
-            .filter(|&(x, y)| {
-                x.is_finite()
-                    && y.is_finite()
-                    && (!plot.log_x || x > 0.0)
-                    && (!plot.log_y || y > 0.0)
-            })
+            .filter(|&p| plot.drawable(p))
             .collect();
         let legend = |a: &mut plotters::chart::SeriesAnno<'_, BitMapBackend<'_>>| {
             a.label(s.label.clone())
