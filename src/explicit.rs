@@ -18,25 +18,16 @@ pub fn predict<const D: usize>(
     m: &Model<D>,
     dt: f64,
 ) -> (Vec<VecD<D>>, Vec<VecD<D>>) {
-    let velocity: Vec<VecD<D>> = (0..p.len())
+    // One pass: each particle's u* and r* together.
+    (0..p.len())
         .into_par_iter()
         .map(|i| {
             if i >= p.n_owned || p.kind[i] != Kind::Fluid {
-                return p.velocity[i];
+                return (p.velocity[i], p.position[i]);
             }
             let lap = laplacian_vector(i, &p.position, &p.velocity, neighbours.of(i), &m.viscous);
-            p.velocity[i] + (lap * m.viscosity + m.gravity) * dt
+            let u = p.velocity[i] + (lap * m.viscosity + m.gravity) * dt;
+            (u, p.position[i] + u * dt)
         })
-        .collect();
-    let position = (0..p.len())
-        .into_par_iter()
-        .map(|i| {
-            if i < p.n_owned && p.kind[i] == Kind::Fluid {
-                p.position[i] + velocity[i] * dt
-            } else {
-                p.position[i]
-            }
-        })
-        .collect();
-    (velocity, position)
+        .unzip()
 }

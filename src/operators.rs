@@ -20,6 +20,9 @@ pub struct Kernel {
     pub n0: f64,
     /// The Laplacian model's coefficient λ = Σ_j |r_j − r_i|² w / Σ_j w on the initial lattice.
     pub lambda: f64,
+    /// 1/re², so that q = r²/re² is a product (the operators and the lattice sums use the same
+    /// expression, so n0 and λ are the sums the operators make on the lattice).
+    inv_re2: f64,
 }
 
 impl Kernel {
@@ -35,13 +38,14 @@ impl Kernel {
     /// ```
     pub fn from_lattice<const D: usize>(weight: Weight, re: f64, l0: f64) -> Kernel {
         let reach = (re / l0).ceil() as i64;
+        let inv_re2 = 1.0 / (re * re);
         let mut sum_w = 0.0;
         let mut sum_r2w = 0.0;
         let mut k = [-reach; D];
         loop {
             let r2: f64 = k.iter().map(|&c| (c as f64 * l0).powi(2)).sum();
-            if r2 > 0.0 {
-                let w = weight.eval(r2.sqrt(), re);
+            if r2 > 0.0 && r2 < re * re {
+                let w = weight.of_ratio_squared(r2 * inv_re2);
                 sum_w += w;
                 sum_r2w += r2 * w;
             }
@@ -64,6 +68,7 @@ impl Kernel {
             re,
             n0: sum_w,
             lambda: sum_r2w / sum_w,
+            inv_re2,
         }
     }
 
@@ -74,7 +79,7 @@ impl Kernel {
         if r2 >= self.re * self.re {
             return None;
         }
-        Some((self.weight.eval(r2.sqrt(), self.re), r2))
+        Some((self.weight.of_ratio_squared(r2 * self.inv_re2), r2))
     }
 }
 

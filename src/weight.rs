@@ -43,11 +43,37 @@ impl Weight {
         if r >= re {
             return 0.0;
         }
-        let r = r.max(1e-6 * re);
+        self.of_ratio_squared((r * r) / (re * re))
+    }
+
+    /// w as a function of q = r²/re² < 1, the form the operators evaluate: from the squared
+    /// distance they already have, the logarithmic weight needs neither a square root nor a
+    /// division, w = ln(re/r) = −½ ln q, and the other two one square root, re/r = 1/√q.
+    /// (That is a third of the cost of `ln(re/r)` per pair, and the weights are most of the
+    /// arithmetic of a step.) Values of q below 1e-12 (r below 1e-6 re) are taken as 1e-12, as
+    /// in [`Weight::eval`]; values at or above 1 (a round-off at the radius) give 0.
+    ///
+    /// ```
+    /// use mps::weight::Weight;
+    /// for w in Weight::ALL {
+    ///     for r in [0.1, 0.5, 0.9, 0.999] {
+    ///         let (direct, from_q) = (w.eval(r, 1.0), w.of_ratio_squared(r * r));
+    ///         assert!((direct - from_q).abs() <= 4.0 * f64::EPSILON * direct.max(1.0), "{w}, {r}");
+    ///     }
+    ///     assert_eq!(w.of_ratio_squared(1.0), 0.0);
+    /// }
+    /// assert_eq!(Weight::Log.of_ratio_squared(0.25), 2f64.ln());
+    /// ```
+    #[inline]
+    pub fn of_ratio_squared(self, q: f64) -> f64 {
+        let q = q.clamp(1e-12, 1.0);
         match self {
-            Weight::Standard => re / r - 1.0,
-            Weight::Log => (re / r).ln(),
-            Weight::KondoKoshizuka => re / r + r / re - 2.0,
+            Weight::Standard => 1.0 / q.sqrt() - 1.0,
+            Weight::Log => -0.5 * q.ln(),
+            Weight::KondoKoshizuka => {
+                let s = q.sqrt();
+                1.0 / s + s - 2.0
+            }
         }
     }
 
