@@ -91,6 +91,7 @@ fn main() {
         }
         return;
     };
+    mps::threads::use_calling_thread();
     let args: Vec<String> = options.split_whitespace().map(String::from).collect();
     let petsc = Petsc::init(&args).unwrap();
     set_default_options(&petsc).unwrap();

@@ -31,6 +31,7 @@ pub mod sparse;
 pub mod step;
 pub mod study;
 pub mod surface;
+pub mod threads;
 pub mod timer;
 pub mod timestep;
 pub mod validation;

@@ -8,6 +8,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // The thread that calls PETSc is also one of the workers of the parallel loops.
+    mps::threads::use_calling_thread();
     let args = mps::petsc::options::split_args(std::env::args());
     let cli = commands::Cli::parse_from(args.clap);
     match commands::run(cli, &args.petsc) {
