@@ -478,7 +478,9 @@ impl<const D: usize> CellGrid<D> {
     fn cell_coords(&self, p: &VecD<D>) -> [usize; D] {
         let mut c = [0usize; D];
         for d in 0..D {
-            let k = ((p[d] - self.origin[d]) / self.width).floor();
+            // A cast truncates, which is the floor for the non-negative values kept: without
+            // SSE4.1 (the baseline x86-64 target) `floor` is a call into libm.
+            let k = (p[d] - self.origin[d]) / self.width;
             c[d] = (k.max(0.0) as usize).min(self.dims[d] - 1);
         }
         c
@@ -503,8 +505,9 @@ impl<const D: usize> CellGrid<D> {
         let span = r / self.width;
         for d in 0..D {
             let x = (p[d] - self.origin[d]) / self.width;
-            let a = (x - span - 1e-6).floor().max(0.0) as usize;
-            let b = (x + span + 1e-6).floor().max(0.0) as usize;
+            // Truncation of the non-negative values: the floor (see `cell_coords`).
+            let a = (x - span - 1e-6).max(0.0) as usize;
+            let b = (x + span + 1e-6).max(0.0) as usize;
             lo[d] = a.max(c[d].saturating_sub(2));
             hi[d] = b.min(c[d] + 2).min(self.dims[d] - 1);
             lo[d] = lo[d].min(hi[d]);
