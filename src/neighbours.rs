@@ -160,17 +160,26 @@ impl NeighbourList {
             }
             None => (&mut empty, 0.0),
         };
-        self.reset(0, radius);
-        short.reset(0, r_short);
-        if let Some(index) = positions
+        // The lists keep their storage (and their lengths, the next fill's estimate) unless
+        // the search fails, which leaves them empty.
+        let found = match positions
             .par_iter()
             .position_first(|p| p.iter().any(|c| !c.is_finite()))
         {
-            return Err(NeighbourError::NonFinite { index });
-        }
-        // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the area
-        // hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as many).
-        let grid = CellGrid::new(positions, 0.5 * radius)?;
+            Some(index) => Err(NeighbourError::NonFinite { index }),
+            // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the
+            // area hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as
+            // many).
+            None => CellGrid::new(positions, 0.5 * radius),
+        };
+        let grid = match found {
+            Ok(grid) => grid,
+            Err(e) => {
+                self.reset(0, radius);
+                short.reset(0, r_short);
+                return Err(e);
+            }
+        };
         let n_chunks = n_query.div_ceil(CHUNK);
         self.reset(n_chunks, radius);
         short.reset(n_chunks, r_short);
@@ -191,6 +200,10 @@ impl NeighbourList {
                 near.reserve_like(expect.1);
                 let first = c * CHUNK;
                 let last = ((c + 1) * CHUNK).min(n_query);
+                // Entries written so far. The lists are kept longer than that, with room for
+                // the candidates of a run past the end, and cut to it at the end: sizing them
+                // run by run was a call to memset per run, a fifth of the search.
+                let (mut a, mut b) = (0, 0);
                 for (i, &pi) in positions[first..last].iter().enumerate() {
                     let i = first + i;
                     let ri = radius_of(i).min(radius);
@@ -203,12 +216,11 @@ impl NeighbourList {
                         let mut s = lo;
                         loop {
                             let run = grid.run(&s, hi[D - 1]);
+                            room(&mut long.indices, a + run.len());
+                            room(&mut near.indices, b + run.len());
                             // Without branches: whether a candidate is in is a coin toss the
                             // processor cannot predict, so every candidate is written at the
                             // list's end and the end moves on only for those in.
-                            let (mut a, mut b) = (long.indices.len(), near.indices.len());
-                            long.indices.resize(a + run.len(), 0);
-                            near.indices.resize(b + run.len(), 0);
                             let (la, nb) = (&mut long.indices[..], &mut near.indices[..]);
                             for (&j, pj) in grid.sorted[run.clone()].iter().zip(&grid.position[run])
                             {
@@ -219,16 +231,16 @@ impl NeighbourList {
                                 nb[b] = j;
                                 b += (inside & (d2 < rs2)) as usize;
                             }
-                            long.indices.truncate(a);
-                            near.indices.truncate(b);
                             if !next_row(&mut s, &lo, &hi) {
                                 break;
                             }
                         }
                     }
-                    long.close();
-                    near.close();
+                    long.offsets.push(a as u32);
+                    near.offsets.push(b as u32);
                 }
+                long.indices.truncate(a);
+                near.indices.truncate(b);
                 long.trim();
                 near.trim();
             });
@@ -386,6 +398,15 @@ fn next_row<const D: usize>(s: &mut [usize; D], lo: &[usize; D], hi: &[usize; D]
         s[d] = lo[d];
     }
     false
+}
+
+/// Makes `v` at least `len` long: at once as long as its capacity (one fill of the storage
+/// kept from the last step), beyond that by doubling.
+#[inline]
+fn room(v: &mut Vec<u32>, len: usize) {
+    if v.len() < len {
+        v.resize(len.max(v.capacity()).max(2 * v.len()), 0);
+    }
 }
 
 /// Particles counting-sorted into cubic cells.
