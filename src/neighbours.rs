@@ -564,6 +564,46 @@ mod tests {
         );
     }
 
+    /// The lists a rebuild reuses give what fresh ones give, whatever they held before (more
+    /// particles, fewer, a failed search); a failed search leaves both empty.
+    #[test]
+    fn a_rebuild_equals_a_fresh_build() {
+        let mut seed = 7;
+        let pts: Vec<Vector2<f64>> = (0..3000)
+            .map(|_| Vector2::new(lcg(&mut seed) * 3.0, lcg(&mut seed)))
+            .collect();
+        let fresh = |n: usize| {
+            let (mut l, mut s) = (NeighbourList::default(), NeighbourList::default());
+            l.rebuild(&pts[..n], n, 0.1, |_| 0.1, Some((&mut s, 0.05)))
+                .unwrap();
+            (l, s)
+        };
+        let same = |a: &NeighbourList, b: &NeighbourList| {
+            a.len() == b.len() && (0..a.len()).all(|i| a.of(i) == b.of(i))
+        };
+        let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
+        for n in [3000, 700, 3000, 2999] {
+            long.rebuild(&pts[..n], n, 0.1, |_| 0.1, Some((&mut short, 0.05)))
+                .unwrap();
+            let (l, s) = fresh(n);
+            assert!(same(&long, &l) && same(&short, &s), "{n} particles");
+            assert!(long.total() > 0 && short.total() > 0);
+        }
+        let mut bad = pts.clone();
+        bad[5].x = f64::NAN;
+        assert!(long
+            .rebuild(&bad, 3000, 0.1, |_| 0.1, Some((&mut short, 0.05)))
+            .is_err());
+        assert_eq!(
+            (long.len(), long.total(), short.len(), short.total()),
+            (0, 0, 0, 0)
+        );
+        long.rebuild(&pts, 3000, 0.1, |_| 0.1, Some((&mut short, 0.05)))
+            .unwrap();
+        let (l, s) = fresh(3000);
+        assert!(same(&long, &l) && same(&short, &s));
+    }
+
     fn lcg(seed: &mut u64) -> f64 {
         *seed = seed
             .wrapping_mul(6364136223846793005)
