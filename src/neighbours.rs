@@ -400,12 +400,13 @@ fn next_row<const D: usize>(s: &mut [usize; D], lo: &[usize; D], hi: &[usize; D]
     false
 }
 
-/// Makes `v` at least `len` long: at once as long as its capacity (one fill of the storage
-/// kept from the last step), beyond that by doubling.
+/// Makes `v` at least `len` long, a sixteenth longer at a time: each growth is one memset,
+/// and what is zero-filled beyond the entries (room for a run's candidates) stays small, for
+/// storage reserved but never written takes no memory (in 3D the lists are most of it).
 #[inline]
 fn room(v: &mut Vec<u32>, len: usize) {
     if v.len() < len {
-        v.resize(len.max(v.capacity()).max(2 * v.len()), 0);
+        v.resize(len.max(v.len() + v.len() / 16 + 256), 0);
     }
 }
 
