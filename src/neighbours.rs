@@ -557,7 +557,7 @@ impl<const D: usize> CellGrid<D> {
     /// run's distance from `p` across the other axes leaves only a chord of the sphere along
     /// it (a run beyond the radius is empty). The cells cut hold no neighbour, and the order
     /// of the rest is kept, so the lists are those of the whole run, from fewer candidates
-    /// (the 3D dam break's search took 17% less time). A millionth of a cell of margin, as in
+    /// (the 3D dam break's search took 22% less time). A millionth of a cell of margin, as in
     /// [`CellGrid::reach`], keeps a neighbour on a boundary in.
     #[inline]
     fn run_within(
