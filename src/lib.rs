@@ -10,7 +10,9 @@
 //! * [`case`]: a case file (TOML) read and validated.
 //! * [`model`]: the particles, the weight functions, the operators, the neighbour search, the
 //!   initial lattice, and the model resolved from a case.
-//! * [`step`]: one time step, a stage per equation, and the pressure solver trait.
+//! * [`step`]: one time step, a stage per equation, the pressure solver trait, and the hook
+//!   through which a decomposed run exchanges its halo between the stages.
+//! * [`domain`]: the decomposition over MPI ranks: slabs, halos, migration, rebalancing.
 //! * [`petsc`]: the only `unsafe`: PETSc's objects, and the PETSc pressure solver.
 //! * [`run`]: the run loop, its recorder (histories, probes, front), snapshots.
 //! * [`output`]: the files a run writes (VTK, CSV, run record, checkpoints).
@@ -20,6 +22,7 @@
 #![deny(unsafe_code)]
 
 pub mod case;
+pub mod domain;
 pub mod model;
 pub mod output;
 #[allow(unsafe_code)]

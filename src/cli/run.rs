@@ -9,10 +9,14 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mps::case::Case;
+use mps::domain::Decomposition;
+use mps::model::geometry;
+use mps::model::Model;
 use mps::output::{self, RunRecord, RunStatus, RUN_JSON};
-use mps::petsc::pressure_solver::{set_default_options, PetscPressureSolver};
+use mps::petsc::pressure_solver::{check_parallel, set_default_options, PetscPressureSolver};
 use mps::petsc::Petsc;
 use mps::run::{run_to, OutputPlan, Probes, Recorder, RunError};
+use mps::step::exchange::{Exchange, Serial};
 use mps::step::Simulation;
 
 use super::case_args::{CaseArgs, LimitArgs, BAD_CASE};
@@ -80,15 +84,6 @@ pub struct RunArgs {
 }
 
 pub fn run(petsc: &Petsc, args: &RunArgs, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
-    if petsc.size() > 1 {
-        // Each stage is written for owned + halo particles, but the slab decomposition and the
-        // halo exchange are not there yet: refuse rather than solve the same system n times.
-        anyhow::bail!(
-            "mps run runs on one process for now ({} MPI ranks given): the particle \
-             decomposition over ranks is not implemented yet (mpirun works for mps poisson)",
-            petsc.size()
-        );
-    }
     let (case, dir, resume) = match resolve(args) {
         Ok(x) => x,
         Err(e) => {
@@ -128,6 +123,29 @@ fn resolve(args: &RunArgs) -> Result<(Case, PathBuf, bool), mps::case::CaseError
     Ok((case, dir, false))
 }
 
+/// The step's view of the other ranks: a slab decomposition along the tank's longest axis
+/// under MPI, none on one process.
+fn exchange<const D: usize>(petsc: &Petsc, case: &Case) -> Box<dyn Exchange<D>> {
+    if petsc.size() == 1 {
+        return Box::new(Serial);
+    }
+    let tank = &case.geometry.tank;
+    let axis = (0..D).fold(0, |a, d| if tank[d] > tank[a] { d } else { a });
+    Box::new(Decomposition::new(
+        axis,
+        Model::<D>::new(case).search_radius,
+    ))
+}
+
+/// `r` on every rank: an error of one (rank 0's, preparing the folder, say) stops all.
+fn agreed<T, const D: usize>(x: &mut dyn Exchange<D>, r: anyhow::Result<T>) -> anyhow::Result<T> {
+    let failure = r.as_ref().err().map(|e| format!("{e:#}"));
+    match (x.agree(failure), r) {
+        (Ok(()), r) | (Err(_), r @ Err(_)) => r,
+        (Err((rank, message)), Ok(_)) => Err(anyhow::anyhow!("rank {rank}: {message}")),
+    }
+}
+
 fn run_case<const D: usize>(
     petsc: &Petsc,
     args: &RunArgs,
@@ -137,6 +155,10 @@ fn run_case<const D: usize>(
     resume: bool,
 ) -> anyhow::Result<ExitCode> {
     let root = petsc.rank() == 0;
+    if petsc.size() > 1 {
+        // Whatever rank panics takes the job down, rather than leave the others waiting.
+        mps::domain::abort_on_panic();
+    }
     let plan = OutputPlan {
         dir: dir.to_path_buf(),
         output_interval: case.run.output_interval,
@@ -145,19 +167,42 @@ fn run_case<const D: usize>(
         // A resumed run keeps writing what its particle files hold, --boundary or not.
         boundary: args.boundary || (resume && wrote_boundary(dir)),
     };
-    set_default_options(petsc)?;
+    let note = set_default_options(petsc)?;
     let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
+    let (_, pc_type) = solver.types()?;
+    check_parallel(petsc, &pc_type).map_err(anyhow::Error::msg)?;
+    if let (Some(note), true) = (note, root && !args.quiet) {
+        eprintln!(
+            "note: {} MPI ranks: the pressure solver is CG with {note} (PETSc's ICC is \
+             sequential); give -pc_type to choose another",
+            petsc.size()
+        );
+    }
+    let mut x = exchange::<D>(petsc, case);
 
     // Everything that can be refused is checked before anything is written. The folder's lock
     // is taken before anything in it is touched, and held to the end: one run per folder.
+    // Under MPI rank 0 alone takes the lock and prepares the folder; the others wait for it.
     let (mut sim, mut rec, mut record, _lock) = if resume {
-        let lock = output::OutputLock::acquire(dir)?;
-        // The folder must still be writable: the histories are cut back before the first step.
-        output::check_writable(dir)?;
-        let (path, c) = output::latest_valid(dir)?
-            .ok_or_else(|| anyhow::anyhow!("{}: no checkpoint to resume from", dir.display()))?;
+        let lock = root
+            .then(|| -> anyhow::Result<output::OutputLock> {
+                let lock = output::OutputLock::acquire(dir)?;
+                // The folder must still be writable: the histories are cut back before the
+                // first step.
+                output::check_writable(dir)?;
+                Ok(lock)
+            })
+            .transpose();
+        let lock = agreed(&mut *x, lock)?;
+        let found = output::latest_valid(dir)
+            .map_err(anyhow::Error::from)
+            .and_then(|c| {
+                c.ok_or_else(|| anyhow::anyhow!("{}: no checkpoint to resume from", dir.display()))
+            });
+        let (path, c) = agreed(&mut *x, found)?;
         warn_skipped_checkpoints(dir, &path, root);
-        let sim = mps::run::snapshot::restore::<D>(&c, case, &path)?;
+        let restored = mps::run::snapshot::restore_on::<D>(&c, case, &path, x);
+        let mut sim = restored?;
         let mut record = RunRecord::read(&dir.join(RUN_JSON))?;
         // A finished run's last checkpoint is from before its shortened last steps (see
         // `run_to`): whether it reached the end time is in the record.
@@ -175,24 +220,33 @@ fn run_case<const D: usize>(
         }
         // Probes follow the particles nearest their points at t = 0, not at the checkpoint: the
         // recorder finds them by id.
-        let probes = Probes::resolve(case, &Simulation::<D>::new(case))?;
-        let rec = Recorder::resume(plan, case, &probes, &c, &path)?;
+        let probes = Probes::resolve(case, &geometry::build::<D>(case))?;
+        let rec = Recorder::resume(plan, case, &probes, &c, &path, &mut sim)?;
         record.resumed_from.push(record.start_time.clone());
         record.status = RunStatus::Running;
         (sim, rec, record, lock)
     } else {
-        let sim = Simulation::<D>::new(case);
-        let probes = Probes::resolve(case, &sim)?;
-        let lock = output::prepare_output_dir(dir, args.overwrite)?;
-        output::write_atomic_bytes(&dir.join(CASE_COPY), case.to_toml().as_bytes())?;
+        let particles = geometry::build::<D>(case);
+        let probes = Probes::resolve(case, &particles)?;
+        let lock = root
+            .then(|| -> anyhow::Result<output::OutputLock> {
+                let lock = output::prepare_output_dir(dir, args.overwrite)?;
+                output::write_atomic_bytes(&dir.join(CASE_COPY), case.to_toml().as_bytes())?;
+                Ok(lock)
+            })
+            .transpose();
+        let lock = agreed(&mut *x, lock)?;
+        let mut sim = Simulation::from_particles_on(case, particles, 0.0, 0, x);
         let case_json = serde_json::to_value(case)?;
         let record = RunRecord::start(case_json, petsc_args.to_vec(), &petsc.version());
-        let rec = Recorder::create(plan, case, &sim, &probes)?;
+        let rec = Recorder::create(plan, case, &mut sim, &probes)?;
         (sim, rec, record, lock)
     };
     record.case = serde_json::to_value(case)?;
     record.petsc_options = petsc_args.to_vec();
-    record.write(&dir.join(RUN_JSON))?;
+    if root {
+        record.write(&dir.join(RUN_JSON))?;
+    }
 
     // Ctrl-C and SIGTERM finish the step, write, and stop. A second one stops at once (exit
     // 128 + signal): every file is written atomically, so what is there stays whole.
@@ -244,7 +298,10 @@ fn run_case<const D: usize>(
     for (k, v) in sim.timers.entries() {
         *record.phase_seconds.entry(k.to_string()).or_insert(0.0) += v;
     }
-    let sig = signal.load(Ordering::SeqCst) as u8;
+    // The signal any rank was stopped by (mpirun passes it on to every rank).
+    let sig = sim.exchange().max(signal.load(Ordering::SeqCst) as f64) as u8;
+    let owned = sim.particles.n_owned as u64;
+    let n_particles = sim.exchange().sum(owned);
     let (status, code) = match &result {
         Ok(s) if s.interrupted && sig != 0 => (RunStatus::Interrupted, ExitCode::from(128 + sig)),
         Ok(s) if s.interrupted => (RunStatus::StepLimit, ExitCode::SUCCESS),
@@ -258,7 +315,9 @@ fn run_case<const D: usize>(
         record.error = None;
     }
     record.finish(status);
-    record.write(&dir.join(RUN_JSON))?;
+    if root {
+        record.write(&dir.join(RUN_JSON))?;
+    }
 
     match result {
         Ok(s) => {
@@ -269,7 +328,7 @@ fn run_case<const D: usize>(
                     s.steps,
                     s.time,
                     s.wall_seconds,
-                    (sim.particles.len() as f64 * s.steps as f64) / s.wall_seconds.max(1e-9),
+                    (n_particles as f64 * s.steps as f64) / s.wall_seconds.max(1e-9),
                     s.mean_iterations,
                     s.max_iterations
                 );

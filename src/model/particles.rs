@@ -114,6 +114,16 @@ impl<const D: usize> Particles<D> {
         self.n_owned = idx.len();
     }
 
+    /// Drops the halo, keeping the owned particles.
+    pub fn drop_halo(&mut self) {
+        let n = self.n_owned;
+        self.position.truncate(n);
+        self.velocity.truncate(n);
+        self.pressure.truncate(n);
+        self.kind.truncate(n);
+        self.id.truncate(n);
+    }
+
     /// Number of particles of a kind (owned only).
     pub fn count(&self, kind: Kind) -> usize {
         self.kind[..self.n_owned]

@@ -8,6 +8,7 @@
 //! | file | writer | reader |
 //! |---|---|---|
 //! | `particles_NNNNN.vtu` | [`write_vtu`] | [`read_vtu`] |
+//! | `particles_NNNNN.pvtu` + `particles_NNNNN_R.vtu` (MPI) | [`write_pvtu`], [`write_vtu`] | [`read_frame`] |
 //! | `particles.pvd` | [`Pvd::push`] | [`Pvd::read`] |
 //! | `steps.csv` (and other histories) | [`CsvHistory`] | any CSV reader |
 //! | `checkpoint_NNNNNNNNNN.bin` | [`write_checkpoint`] | [`latest_valid`] |
@@ -34,8 +35,12 @@ pub use error::OutputError;
 pub use frame::{Frame, DUMMY, FLUID, WALL};
 pub use lock::{OutputLock, LOCK_FILE};
 pub use outdir::{
-    check_writable, is_run_output_name, is_vtu_name, prepare_output_dir, verify_output_dir,
-    vtu_name, OutputSummary, PVD_FILE, RUN_JSON, RUN_MARKERS, STEPS_CSV,
+    check_writable, is_piece_name, is_pvtu_name, is_run_output_name, is_vtu_name, piece_name,
+    prepare_output_dir, pvtu_name, verify_output_dir, vtu_name, OutputSummary, PVD_FILE, RUN_JSON,
+    RUN_MARKERS, STEPS_CSV,
 };
 pub use run_record::{rfc3339_utc, RunRecord, RunStatus};
-pub use vtk::{decode_vtu, encode_vtu, read_vtu, write_vtu, Pvd, PvdEntry, VTU_COMPRESSION_LEVEL};
+pub use vtk::{
+    decode_vtu, encode_vtu, read_frame, read_vtu, write_pvtu, write_vtu, Pvd, PvdEntry,
+    VTU_COMPRESSION_LEVEL,
+};

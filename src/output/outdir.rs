@@ -35,11 +35,53 @@ pub fn vtu_name(counter: u64) -> String {
     format!("particles_{counter:05}.vtu")
 }
 
+/// The piece of output number `counter` that rank `rank` writes under MPI (joined by the
+/// [`pvtu_name`] file).
+///
+/// ```
+/// assert_eq!(mps::output::piece_name(7, 2), "particles_00007_2.vtu");
+/// assert!(mps::output::is_piece_name("particles_00007_2.vtu"));
+/// assert!(!mps::output::is_piece_name("particles_00007.vtu"));
+/// ```
+pub fn piece_name(counter: u64, rank: usize) -> String {
+    format!("particles_{counter:05}_{rank}.vtu")
+}
+
+/// The parallel particle file of output number `counter` (`.pvtu`), which lists the ranks'
+/// pieces.
+///
+/// ```
+/// assert_eq!(mps::output::pvtu_name(7), "particles_00007.pvtu");
+/// assert!(mps::output::is_run_output_name("particles_00007.pvtu"));
+/// ```
+pub fn pvtu_name(counter: u64) -> String {
+    format!("particles_{counter:05}.pvtu")
+}
+
+fn is_digits(d: &str) -> bool {
+    !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())
+}
+
 /// Whether `name` is a particle file name written by [`vtu_name`].
 pub fn is_vtu_name(name: &str) -> bool {
     name.strip_prefix("particles_")
         .and_then(|s| s.strip_suffix(".vtu"))
-        .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+        .is_some_and(is_digits)
+}
+
+/// Whether `name` is a piece written by [`piece_name`].
+pub fn is_piece_name(name: &str) -> bool {
+    name.strip_prefix("particles_")
+        .and_then(|s| s.strip_suffix(".vtu"))
+        .and_then(|s| s.split_once('_'))
+        .is_some_and(|(a, b)| is_digits(a) && is_digits(b))
+}
+
+/// Whether `name` is a parallel particle file written by [`pvtu_name`].
+pub fn is_pvtu_name(name: &str) -> bool {
+    name.strip_prefix("particles_")
+        .and_then(|s| s.strip_suffix(".pvtu"))
+        .is_some_and(is_digits)
 }
 
 /// Whether `name` is a file a run writes (and so may be removed when overwriting): the markers,
@@ -47,6 +89,8 @@ pub fn is_vtu_name(name: &str) -> bool {
 pub fn is_run_output_name(name: &str) -> bool {
     RUN_MARKERS.contains(&name)
         || is_vtu_name(name)
+        || is_piece_name(name)
+        || is_pvtu_name(name)
         || is_checkpoint_name(name)
         || is_temporary_name(name)
 }
@@ -191,7 +235,7 @@ pub fn verify_output_dir(dir: &Path) -> Result<OutputSummary, OutputError> {
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .collect();
     names.sort();
-    for name in names.iter().filter(|n| is_vtu_name(n)) {
+    for name in names.iter().filter(|n| is_vtu_name(n) || is_piece_name(n)) {
         super::read_vtu(&dir.join(name))?;
         summary.vtu_files += 1;
     }

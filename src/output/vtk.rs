@@ -192,6 +192,81 @@ pub fn encode_vtu(path: &Path, frame: &Frame) -> Result<Vec<u8>, OutputError> {
     Ok(x.into_bytes())
 }
 
+/// The point arrays of every `.vtu`, as a `.pvtu` declares them: (type, name, components).
+const POINT_ARRAYS: [(&str, &str, usize); 6] = [
+    ("Float64", "pressure", 1),
+    ("Float64", "velocity", 3),
+    ("Float64", "number_density", 1),
+    ("Int32", "particle_type", 1),
+    ("Int32", "free_surface", 1),
+    ("Int64", "id", 1),
+];
+
+/// Writes the parallel file (`.pvtu`, VTK's PUnstructuredGrid) that joins the `pieces` (file
+/// names relative to its folder, one per rank, each written by [`write_vtu`]) into one data
+/// set, atomically.
+pub fn write_pvtu(path: &Path, pieces: &[String]) -> Result<(), OutputError> {
+    let mut x = String::from(concat!(
+        "<?xml version=\"1.0\"?>\n",
+        "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" ",
+        "header_type=\"UInt64\">\n",
+        "  <PUnstructuredGrid GhostLevel=\"0\">\n",
+        "    <PPointData Scalars=\"pressure\" Vectors=\"velocity\">\n"
+    ));
+    for (t, name, c) in POINT_ARRAYS {
+        let _ = write!(x, r#"      <PDataArray type="{t}" Name="{name}""#);
+        if c != 1 {
+            let _ = write!(x, r#" NumberOfComponents="{c}""#);
+        }
+        x.push_str("/>\n");
+    }
+    x.push_str(concat!(
+        "    </PPointData>\n",
+        "    <PPoints>\n",
+        "      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n",
+        "    </PPoints>\n"
+    ));
+    for p in pieces {
+        let _ = writeln!(x, r#"    <Piece Source="{}"/>"#, xml_escape(p));
+    }
+    x.push_str("  </PUnstructuredGrid>\n</VTKFile>\n");
+    write_atomic_bytes(path, x.as_bytes())
+}
+
+/// Reads a particle file: a `.vtu` ([`read_vtu`]), or a `.pvtu` and its pieces, joined in the
+/// order listed (the frame's time is the first piece's).
+pub fn read_frame(path: &Path) -> Result<Frame, OutputError> {
+    if path.extension().and_then(|e| e.to_str()) != Some("pvtu") {
+        return read_vtu(path);
+    }
+    let text = fs::read_to_string(path).map_err(|e| OutputError::io("read", path, e))?;
+    let bad = |message: String| OutputError::VtkLayout {
+        path: path.to_owned(),
+        message,
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut whole: Option<Frame> = None;
+    for (k, chunk) in text.split("<Piece").skip(1).enumerate() {
+        let tag = chunk.split_once('>').map_or(chunk, |(t, _)| t);
+        let source = attribute(tag, "Source")
+            .ok_or_else(|| bad(format!("piece {} names no Source", k + 1)))?;
+        let piece = read_vtu(&dir.join(xml_unescape(&source)))?;
+        match &mut whole {
+            None => whole = Some(piece),
+            Some(w) => {
+                w.positions.extend(piece.positions);
+                w.pressure.extend(piece.pressure);
+                w.velocity.extend(piece.velocity);
+                w.number_density.extend(piece.number_density);
+                w.particle_type.extend(piece.particle_type);
+                w.free_surface.extend(piece.free_surface);
+                w.id.extend(piece.id);
+            }
+        }
+    }
+    whole.ok_or_else(|| bad("it lists no pieces".to_owned()))
+}
+
 /// Reads a `.vtu` file written by [`write_vtu`] back into a [`Frame`], bit for bit.
 ///
 /// Errors name the file: missing or unreadable ([`OutputError::Io`]), not VTK XML, corrupt or
@@ -460,6 +535,17 @@ impl Pvd {
 
     /// Lists `file` (relative to the `.pvd` file's folder) at `time` and rewrites the collection.
     pub fn push(&mut self, time: f64, file: &str) -> Result<(), OutputError> {
+        self.push_unwritten(time, file)?;
+        let written = self.write();
+        if written.is_err() {
+            self.entries.pop();
+        }
+        written
+    }
+
+    /// As [`Pvd::push`], without writing the collection (under MPI, the ranks that do not
+    /// write it keep it so).
+    pub fn push_unwritten(&mut self, time: f64, file: &str) -> Result<(), OutputError> {
         let rounded = self.round(time);
         if let Some(last) = self.entries.last() {
             if rounded.partial_cmp(&self.round(last.time)) != Some(std::cmp::Ordering::Greater) {
@@ -482,18 +568,19 @@ impl Pvd {
             time,
             file: file.to_owned(),
         });
-        let written = self.write();
-        if written.is_err() {
-            self.entries.pop();
-        }
-        written
+        Ok(())
     }
 
     /// Keeps the first `len` entries (on resume: as many as the checkpoint's output counter) and
     /// rewrites the collection.
     pub fn truncate(&mut self, len: usize) -> Result<(), OutputError> {
-        self.entries.truncate(len);
+        self.truncate_unwritten(len);
         self.write()
+    }
+
+    /// As [`Pvd::truncate`], without writing the collection.
+    pub fn truncate_unwritten(&mut self, len: usize) {
+        self.entries.truncate(len);
     }
 
     fn round(&self, t: f64) -> f64 {

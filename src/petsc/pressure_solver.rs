@@ -23,18 +23,49 @@ impl From<PetscError> for PressureError {
     }
 }
 
-/// The options a run uses where the user gives none: CG with incomplete Cholesky (block
-/// Jacobi with ICC blocks under MPI, where PETSc's ICC is sequential), a relative tolerance of
-/// 1e-8 and an iteration cap.
-pub fn set_default_options(petsc: &Petsc) -> Result<(), PetscError> {
+/// The options a run uses where the user gives none: CG with incomplete Cholesky, a relative
+/// tolerance of 1e-8 and an iteration cap. PETSc's ICC is sequential: under MPI the
+/// preconditioner defaults to BoomerAMG (block Jacobi with ICC blocks where this PETSc has no
+/// hypre), and the choice made is returned, for the run to say so.
+pub fn set_default_options(petsc: &Petsc) -> Result<Option<&'static str>, PetscError> {
     petsc.set_default("-ksp_type", "cg")?;
+    let mut note = None;
     if petsc.size() == 1 {
         petsc.set_default("-pc_type", "icc")?;
+    } else if crate::petsc::pc_type_available(petsc, "hypre")? {
+        if petsc.set_default("-pc_type", "hypre")? {
+            note = Some("BoomerAMG (-pc_type hypre)");
+        }
     } else if petsc.set_default("-pc_type", "bjacobi")? {
         petsc.set_default("-sub_pc_type", "icc")?;
+        note = Some("block Jacobi with ICC blocks (-pc_type bjacobi -sub_pc_type icc)");
     }
     petsc.set_default("-ksp_rtol", "1e-8")?;
     petsc.set_default("-ksp_max_it", "10000")?;
+    Ok(note)
+}
+
+/// Under MPI, refuses a preconditioner that only runs on one process: PETSc's own ICC and
+/// ILU, and LU or Cholesky without a parallel factorisation package
+/// (`-pc_factor_mat_solver_type`), naming the parallel ones.
+pub fn check_parallel(petsc: &Petsc, pc_type: &str) -> Result<(), String> {
+    let serial = match pc_type {
+        "icc" | "ilu" => true,
+        "lu" | "cholesky" => !petsc
+            .has_option("-pc_factor_mat_solver_type")
+            .unwrap_or(false),
+        _ => false,
+    };
+    if petsc.size() > 1 && serial {
+        return Err(format!(
+            "-pc_type {pc_type} is sequential in PETSc and cannot precondition the pressure \
+             matrix over {} MPI ranks: use -pc_type hypre (BoomerAMG, the default under MPI), \
+             gamg, ml, bjacobi or asm (with -sub_pc_type {pc_type} for its blocks), or a \
+             parallel direct solver (-ksp_type preonly -pc_type cholesky \
+             -pc_factor_mat_solver_type mumps)",
+            petsc.size()
+        ));
+    }
     Ok(())
 }
 

@@ -11,8 +11,11 @@ pub mod threads;
 
 use crate::case::{Case, ProbeKind};
 use crate::model::geometry;
-use crate::model::particles::{Kind, VecD};
-use crate::output::{self, vtu_name, Checkpoint, CsvHistory, CsvValue, OutputError, Pvd, PVD_FILE};
+use crate::model::particles::{Kind, Particles, VecD};
+use crate::output::{
+    self, piece_name, pvtu_name, vtu_name, Checkpoint, CsvHistory, CsvValue, OutputError, Pvd,
+    PVD_FILE,
+};
 use crate::step::solver::PressureSolver;
 use crate::step::timer::{Phase, Timers};
 use crate::step::{Simulation, StepError, StepReport};
@@ -36,6 +39,14 @@ pub enum RunError {
     /// The free surface of a frame could not be made or written.
     #[error(transparent)]
     Surface(#[from] crate::surface::SurfaceError),
+    /// Another rank failed, with this error.
+    #[error("rank {rank}: {message}")]
+    OnRank {
+        /// The rank that failed.
+        rank: usize,
+        /// Its error.
+        message: String,
+    },
     /// A probe names a kind of particle the case does not have.
     #[error("probe `{name}`: the case has no {kind} particle")]
     Probe {
@@ -58,9 +69,13 @@ pub struct Probes {
 }
 
 impl Probes {
-    /// Resolves a case's probes on the initial particles: each follows the particle of its kind
-    /// nearest its point (particles keep their indices for the whole run).
-    pub fn resolve<const D: usize>(case: &Case, sim: &Simulation<D>) -> Result<Probes, RunError> {
+    /// Resolves a case's probes on the initial particles (all of them, as
+    /// [`geometry::build`] makes them): each follows the particle of its kind nearest its
+    /// point, by its id.
+    pub fn resolve<const D: usize>(
+        case: &Case,
+        particles: &Particles<D>,
+    ) -> Result<Probes, RunError> {
         let mut names = Vec::new();
         let mut index = Vec::new();
         let mut id = Vec::new();
@@ -70,14 +85,13 @@ impl Probes {
                 ProbeKind::Wall => Kind::Wall,
             };
             let point = VecD::<D>::from_column_slice(&p.position);
-            let i =
-                geometry::nearest(&sim.particles, &point, kind).ok_or_else(|| RunError::Probe {
-                    name: p.name.clone(),
-                    kind: p.kind,
-                })?;
+            let i = geometry::nearest(particles, &point, kind).ok_or_else(|| RunError::Probe {
+                name: p.name.clone(),
+                kind: p.kind,
+            })?;
             names.push(p.name.clone());
             index.push(i);
-            id.push(sim.particles.id[i]);
+            id.push(particles.id[i]);
         }
         Ok(Probes { names, index, id })
     }
@@ -92,14 +106,28 @@ impl Probes {
     }
 }
 
-/// The dam-break leading edge: the largest x of a fluid particle, measured from the upstream
-/// wall's inner face (x = 0), m.
-pub fn front<const D: usize>(sim: &Simulation<D>) -> f64 {
+/// The dam-break leading edge: the largest x of a fluid particle (of every rank), measured
+/// from the upstream wall's inner face (x = 0), m. Collective.
+pub fn front<const D: usize>(sim: &mut Simulation<D>) -> f64 {
     let p = &sim.particles;
-    (0..p.n_owned)
+    let x = (0..p.n_owned)
         .filter(|&i| p.kind[i] == Kind::Fluid)
         .map(|i| p.position[i][0])
-        .fold(f64::NEG_INFINITY, f64::max)
+        .fold(f64::NEG_INFINITY, f64::max);
+    sim.exchange().max(x)
+}
+
+/// `r` as every rank sees it: when a rank failed, every rank fails, with the error of the
+/// lowest failing rank (its own on that rank). Collective; the identity on one process.
+pub fn agreed<T, const D: usize>(
+    sim: &mut Simulation<D>,
+    r: Result<T, RunError>,
+) -> Result<T, RunError> {
+    let failure = r.as_ref().err().map(ToString::to_string);
+    match (sim.exchange().agree(failure), r) {
+        (Ok(()), r) | (Err(_), r @ Err(_)) => r,
+        (Err((rank, message)), Ok(_)) => Err(RunError::OnRank { rank, message }),
+    }
 }
 
 /// The dam break's scales: the column width a (the fluid block's x size, m) and the factor
@@ -187,13 +215,25 @@ pub struct OutputPlan {
     pub boundary: bool,
 }
 
-/// Everything a run writes, with its counters: created fresh, or reopened to resume.
-pub struct Recorder {
-    plan: OutputPlan,
+/// The histories rank 0 writes.
+struct Histories {
     steps: CsvHistory,
     probes: CsvHistory,
     front: CsvHistory,
+}
+
+/// Everything a run writes, with its counters: created fresh, or reopened to resume. Under
+/// MPI every rank has one: rank 0 writes the histories, the collection and the checkpoints,
+/// and every rank its piece of each particle file.
+pub struct Recorder {
+    plan: OutputPlan,
+    /// Rank 0's histories (none on the other ranks).
+    histories: Option<Histories>,
+    /// The particle files; written to disk by rank 0 alone.
     pvd: Pvd,
+    /// This rank, and the number of ranks.
+    rank: usize,
+    ranks: usize,
     /// (id, last known index) of each probe's particle; no index once it has spilled out of
     /// the tank (the probe then records NaN).
     probe: Vec<(u32, Option<usize>)>,
@@ -221,19 +261,31 @@ impl Recorder {
     }
 
     /// Creates the histories in a prepared, empty output folder and writes the first frame.
+    /// Collective.
     pub fn create<const D: usize>(
         plan: OutputPlan,
         case: &Case,
-        sim: &Simulation<D>,
+        sim: &mut Simulation<D>,
         probes: &Probes,
     ) -> Result<Recorder, RunError> {
         let d = &plan.dir;
         let (a, t_scale) = front_scales(case);
+        let (rank, ranks) = (sim.exchange().rank(), sim.exchange().ranks());
+        let histories = (rank == 0)
+            .then(|| -> Result<Histories, RunError> {
+                Ok(Histories {
+                    steps: CsvHistory::create(&d.join("steps.csv"), &STEPS_HEADER)?,
+                    probes: CsvHistory::create(&d.join("probes.csv"), &Self::probe_header(probes))?,
+                    front: CsvHistory::create(&d.join("front.csv"), &FRONT_HEADER)?,
+                })
+            })
+            .transpose();
+        let histories = agreed(sim, histories)?;
         let mut r = Recorder {
-            steps: CsvHistory::create(&d.join("steps.csv"), &STEPS_HEADER)?,
-            probes: CsvHistory::create(&d.join("probes.csv"), &Self::probe_header(probes))?,
-            front: CsvHistory::create(&d.join("front.csv"), &FRONT_HEADER)?,
+            histories,
             pvd: Pvd::new(&d.join(PVD_FILE)),
+            rank,
+            ranks,
             probe: probes.tracked(),
             a,
             t_scale,
@@ -252,13 +304,28 @@ impl Recorder {
     /// Reopens the output of a run to continue it from a checkpoint at `time` (read from
     /// `checkpoint_path`, which errors name): rows and particle files after that time (written
     /// after the checkpoint, before the run stopped) are dropped, so the resumed run continues
-    /// the histories without a seam.
-    pub fn resume(
+    /// the histories without a seam. Collective: rank 0 cuts the files back.
+    pub fn resume<const D: usize>(
         plan: OutputPlan,
         case: &Case,
         probes: &Probes,
         checkpoint: &output::Checkpoint,
         checkpoint_path: &Path,
+        sim: &mut Simulation<D>,
+    ) -> Result<Recorder, RunError> {
+        let (rank, ranks) = (sim.exchange().rank(), sim.exchange().ranks());
+        let r = Self::reopen(plan, case, probes, checkpoint, checkpoint_path, rank, ranks);
+        agreed(sim, r)
+    }
+
+    fn reopen(
+        plan: OutputPlan,
+        case: &Case,
+        probes: &Probes,
+        checkpoint: &output::Checkpoint,
+        checkpoint_path: &Path,
+        rank: usize,
+        ranks: usize,
     ) -> Result<Recorder, RunError> {
         let d = &plan.dir;
         let (a, t_scale) = front_scales(case);
@@ -281,12 +348,22 @@ impl Recorder {
             }
             .into());
         }
-        pvd.truncate(written)?;
+        let histories = if rank == 0 {
+            pvd.truncate(written)?;
+            Some(Histories {
+                steps: reopen("steps.csv", &STEPS_HEADER)?,
+                probes: reopen("probes.csv", &Self::probe_header(probes))?,
+                front: reopen("front.csv", &FRONT_HEADER)?,
+            })
+        } else {
+            pvd.truncate_unwritten(written);
+            None
+        };
         Ok(Recorder {
-            steps: reopen("steps.csv", &STEPS_HEADER)?,
-            probes: reopen("probes.csv", &Self::probe_header(probes))?,
-            front: reopen("front.csv", &FRONT_HEADER)?,
+            histories,
             pvd,
+            rank,
+            ranks,
             probe: probes.tracked(),
             a,
             t_scale,
@@ -301,13 +378,19 @@ impl Recorder {
     }
 
     /// Records the state after a step in the histories (the particle file that may be due is
-    /// [`Recorder::frame_if_due`]'s).
+    /// [`Recorder::frame_if_due`]'s). Collective: the probes and the front are reduced over
+    /// the ranks.
     pub fn record<const D: usize>(
         &mut self,
-        sim: &Simulation<D>,
+        sim: &mut Simulation<D>,
         r: &StepReport,
     ) -> Result<(), RunError> {
-        self.steps.row(&[
+        let probes = self.probe_pressures(sim);
+        let x = front(sim);
+        let Some(h) = &mut self.histories else {
+            return Ok(());
+        };
+        h.steps.row(&[
             CsvValue::from(sim.step as i64),
             sim.time.into(),
             r.dt.into(),
@@ -320,28 +403,56 @@ impl Recorder {
             r.collisions.into(),
         ])?;
         let mut row = vec![sim.time];
-        let p = &sim.particles;
-        for (id, index) in &mut self.probe {
-            if let Some(i) = *index {
-                if p.id.get(i) != Some(id) {
-                    // Spilled particles left: find the probe's particle again by its id. A fluid
-                    // particle may have spilled itself: the probe records NaN from then on.
-                    *index = p.id.iter().position(|x| x == id);
-                }
-            }
-            row.push(index.map_or(f64::NAN, |i| p.pressure[i]));
-        }
-        self.probes.row_f64(&row)?;
-        let x = front(sim);
-        self.front
+        row.extend(probes);
+        h.probes.row_f64(&row)?;
+        h.front
             .row_f64(&[sim.time, x, sim.time * self.t_scale, x / self.a])?;
         Ok(())
+    }
+
+    /// The pressure at each probe's particle, from the rank that owns it; NaN once it has
+    /// spilled out of the tank (on no rank). Collective.
+    fn probe_pressures<const D: usize>(&mut self, sim: &mut Simulation<D>) -> Vec<f64> {
+        let n = self.probe.len();
+        // Per probe the pressure, where owned (else 0), then whether owned here.
+        let mut found = vec![0.0; 2 * n];
+        let p = &sim.particles;
+        let owned = &p.id[..p.n_owned];
+        for (k, (id, index)) in self.probe.iter_mut().enumerate() {
+            let Some(i) = *index else { continue };
+            // Spilled particles left, and under MPI particles move between ranks: find the
+            // probe's particle again by its id.
+            let here = if owned.get(i) == Some(id) {
+                Some(i)
+            } else {
+                owned.iter().position(|x| x == id)
+            };
+            if let Some(i) = here {
+                *index = Some(i);
+                (found[k], found[n + k]) = (p.pressure[i], 1.0);
+            }
+        }
+        sim.exchange().sum_f64s(&mut found);
+        (0..n)
+            .map(|k| {
+                if found[n + k] > 0.0 {
+                    found[k]
+                } else {
+                    // A fluid particle that spilled: NaN from then on.
+                    self.probe[k].1 = None;
+                    f64::NAN
+                }
+            })
+            .collect()
     }
 
     /// Writes a particle file when the simulation has reached the next output time: at the
     /// first step that ends at or after it. (The steps are not shortened to meet output times:
     /// MPS pressures depend on Δt, and frames taken after odd short steps would be biased.)
-    pub fn frame_if_due<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
+    pub fn frame_if_due<const D: usize>(
+        &mut self,
+        sim: &mut Simulation<D>,
+    ) -> Result<(), RunError> {
         if sim.time + TIME_TOLERANCE < self.next_output_time {
             return Ok(());
         }
@@ -351,7 +462,11 @@ impl Recorder {
     }
 
     /// Writes the current particles as the next particle file and lists it in the `.pvd`.
-    pub fn write_frame<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<(), RunError> {
+    ///
+    /// Under MPI each rank writes its owned particles as a piece (`particles_NNNNN_R.vtu`),
+    /// and rank 0, once every piece is there, the `.pvtu` that joins them, and lists that.
+    /// Collective.
+    pub fn write_frame<const D: usize>(&mut self, sim: &mut Simulation<D>) -> Result<(), RunError> {
         if self
             .pvd
             .entries()
@@ -360,17 +475,63 @@ impl Recorder {
         {
             return Ok(());
         }
-        let name = vtu_name(self.output_counter);
         let frame = snapshot::frame(sim, self.plan.boundary);
-        output::write_vtu(&self.plan.dir.join(&name), &frame)?;
+        let dir = &self.plan.dir;
+        let counter = self.output_counter;
+        let name = if self.ranks == 1 {
+            let name = vtu_name(counter);
+            output::write_vtu(&dir.join(&name), &frame)?;
+            name
+        } else {
+            let piece = output::write_vtu(&dir.join(piece_name(counter, self.rank)), &frame);
+            agreed(sim, piece.map_err(RunError::from))?;
+            let name = pvtu_name(counter);
+            if self.rank == 0 {
+                let pieces: Vec<String> = (0..self.ranks).map(|r| piece_name(counter, r)).collect();
+                let written = output::write_pvtu(&dir.join(&name), &pieces);
+                agreed(sim, written.map_err(RunError::from))?;
+            } else {
+                agreed(sim, Ok(()))?;
+            }
+            name
+        };
         if let Some(case) = &self.surface_case {
-            // The case asks for the free surface with every frame, as `mps surface` makes it.
-            let dir = self.plan.dir.join("surface");
-            std::fs::create_dir_all(&dir).map_err(|e| OutputError::io("create", &dir, e))?;
-            let index = self.output_counter as usize;
-            surface::write_frame_surface(case, &frame, &FrameSurface::default(), &dir, index)?;
+            // The case asks for the free surface with every frame, as `mps surface` makes it
+            // (under MPI by rank 0, from the whole frame).
+            let made = if self.rank == 0 {
+                let dir = dir.join("surface");
+                let whole = if self.ranks == 1 {
+                    Ok(frame)
+                } else {
+                    output::read_frame(&self.plan.dir.join(&name))
+                };
+                std::fs::create_dir_all(&dir)
+                    .map_err(|e| OutputError::io("create", &dir, e))
+                    .and(whole)
+                    .map_err(RunError::from)
+                    .and_then(|whole| {
+                        let index = counter as usize;
+                        surface::write_frame_surface(
+                            case,
+                            &whole,
+                            &FrameSurface::default(),
+                            &dir,
+                            index,
+                        )
+                        .map(drop)
+                        .map_err(RunError::from)
+                    })
+            } else {
+                Ok(())
+            };
+            agreed(sim, made)?;
         }
-        self.pvd.push(sim.time, &name)?;
+        let listed = if self.rank == 0 {
+            self.pvd.push(sim.time, &name)
+        } else {
+            self.pvd.push_unwritten(sim.time, &name)
+        };
+        agreed(sim, listed.map_err(RunError::from))?;
         self.output_counter += 1;
         Ok(())
     }
@@ -382,28 +543,41 @@ impl Recorder {
                 >= self.plan.checkpoint_wall_interval
     }
 
-    /// Writes a checkpoint of the current state (keeping the newest two).
+    /// Writes a checkpoint of the current state (keeping the newest two). Collective.
     pub fn write_checkpoint<const D: usize>(
         &mut self,
-        sim: &Simulation<D>,
+        sim: &mut Simulation<D>,
         case: &Case,
-    ) -> Result<PathBuf, RunError> {
+    ) -> Result<(), RunError> {
         let c = self.checkpoint(sim, case);
-        self.store_checkpoint(&c, sim.time)
+        let time = sim.time;
+        self.store_checkpoint(&c, time, sim)
     }
 
-    /// The current state as a checkpoint, with this recorder's counters.
-    pub fn checkpoint<const D: usize>(&self, sim: &Simulation<D>, case: &Case) -> Checkpoint {
+    /// The current state as a checkpoint, with this recorder's counters (on rank 0; empty on
+    /// the others). Collective.
+    pub fn checkpoint<const D: usize>(&self, sim: &mut Simulation<D>, case: &Case) -> Checkpoint {
         snapshot::checkpoint(sim, case, self.output_counter, self.next_output_time)
     }
 
-    /// Writes `c` (of the state at `time`), keeping the newest two, and resets the intervals.
-    fn store_checkpoint(&mut self, c: &Checkpoint, time: f64) -> Result<PathBuf, RunError> {
-        let path = output::write_checkpoint(&self.plan.dir, c, 2)?;
+    /// Writes `c` (of the state at `c.time`; rank 0 writes), keeping the newest two, and resets
+    /// the intervals. Collective.
+    fn store_checkpoint<const D: usize>(
+        &mut self,
+        c: &Checkpoint,
+        time: f64,
+        sim: &mut Simulation<D>,
+    ) -> Result<(), RunError> {
+        let written = if self.rank == 0 {
+            output::write_checkpoint(&self.plan.dir, c, 2).map(drop)
+        } else {
+            Ok(())
+        };
+        agreed(sim, written.map_err(RunError::from))?;
         self.next_checkpoint_time =
             next_on_grid(self.checkpoint_origin, self.plan.checkpoint_interval, time);
         self.last_checkpoint_wall = Instant::now();
-        Ok(path)
+        Ok(())
     }
 
     /// The output folder.
@@ -450,7 +624,9 @@ pub fn run_to<const D: usize>(
     // Whether every step taken is in the histories.
     let mut recorded = true;
     let result = loop {
-        if stop.load(Ordering::SeqCst) {
+        // A signal reaches each rank on its own: they stop together.
+        let stopping = stop.load(Ordering::SeqCst);
+        if sim.exchange().any(stopping) {
             summary.interrupted = true;
             break Ok(());
         }
@@ -465,15 +641,17 @@ pub fn run_to<const D: usize>(
             Err(e) => break Err(RunError::from(e)),
         };
         let t = Instant::now();
-        if let Err(e) = rec.record(sim, &report) {
+        let recorded_here = rec.record(sim, &report);
+        if let Err(e) = agreed(sim, recorded_here) {
             recorded = false;
             break Err(e);
         }
         let written = rec.frame_if_due(sim).and_then(|()| {
-            // A stop request is met at once by the final checkpoint below.
-            if unshortened.is_none() && !stop.load(Ordering::SeqCst) && rec.checkpoint_due(sim.time)
-            {
-                rec.write_checkpoint(sim, case).map(drop)
+            // A stop request is met at once by the final checkpoint below. The wall clocks of
+            // the ranks differ: they write when any of them finds a checkpoint due.
+            let due = !stop.load(Ordering::SeqCst) && rec.checkpoint_due(sim.time);
+            if unshortened.is_none() && sim.exchange().any(due) {
+                rec.write_checkpoint(sim, case)
             } else {
                 Ok(())
             }
@@ -492,8 +670,8 @@ pub fn run_to<const D: usize>(
     let t = Instant::now();
     let checkpoint = match (&unshortened, recorded) {
         (_, false) => Ok(()),
-        (Some((c, time)), true) => rec.store_checkpoint(c, *time).map(drop),
-        (None, true) => rec.write_checkpoint(sim, case).map(drop),
+        (Some((c, time)), true) => rec.store_checkpoint(c, *time, sim),
+        (None, true) => rec.write_checkpoint(sim, case),
     };
     let frame = rec.write_frame(sim);
     sim.timers.add(Phase::Output, t.elapsed().as_secs_f64());

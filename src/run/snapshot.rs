@@ -48,34 +48,67 @@ pub fn case_fingerprint(case: &Case) -> u64 {
 }
 
 /// The state of a simulation as a checkpoint (the output counters are the caller's).
+///
+/// Under MPI the owned particles of every rank are gathered on rank 0, in the order of their
+/// ids, into the serial format, so that any number of ranks can resume from it; the other
+/// ranks get an empty checkpoint. Collective.
 pub fn checkpoint<const D: usize>(
-    sim: &Simulation<D>,
+    sim: &mut Simulation<D>,
     case: &Case,
     output_counter: u64,
     next_output_time: f64,
 ) -> Checkpoint {
+    let dt = sim.stable_dt();
+    let owned = sim.owned();
     let p = &sim.particles;
     let flat = |v: &[VecD<D>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
+    let position = flat(&p.position[owned.clone()]);
+    let velocity = flat(&p.velocity[owned.clone()]);
+    let pressure = p.pressure[owned.clone()].to_vec();
+    let kind: Vec<i64> = p.kind[owned.clone()]
+        .iter()
+        .map(|k| i64::from(k.code()))
+        .collect();
+    let id: Vec<i64> = p.id[owned].iter().map(|&i| i64::from(i)).collect();
+    let x = sim.exchange();
+    let (ranks, rank) = (x.ranks(), x.rank());
+    let mut position = x.gather_f64(&position);
+    let mut velocity = x.gather_f64(&velocity);
+    let mut pressure = x.gather_f64(&pressure);
+    let mut kind = x.gather_i64(&kind);
+    let mut id = x.gather_i64(&id);
+    if rank != 0 {
+        return Checkpoint::default();
+    }
+    if ranks > 1 {
+        let mut order: Vec<usize> = (0..id.len()).collect();
+        order.sort_by_key(|&k| id[k]);
+        let vectors = |v: &[f64]| -> Vec<f64> {
+            order
+                .iter()
+                .flat_map(|&k| v[k * D..(k + 1) * D].iter().copied())
+                .collect()
+        };
+        position = vectors(&position);
+        velocity = vectors(&velocity);
+        pressure = order.iter().map(|&k| pressure[k]).collect();
+        kind = order.iter().map(|&k| kind[k]).collect();
+        id = order.iter().map(|&k| id[k]).collect();
+    }
     let mut c = Checkpoint {
         case_fingerprint: case_fingerprint(case),
         time: sim.time,
         step: sim.step,
-        dt: sim.stable_dt(),
+        dt,
         output_counter,
         next_output_time,
         ..Checkpoint::default()
     };
-    c.set("position", Field::F64(flat(&p.position)));
-    c.set("velocity", Field::F64(flat(&p.velocity)));
-    c.set("pressure", Field::F64(p.pressure.clone()));
-    c.set(
-        "kind",
-        Field::I32(p.kind.iter().map(|k| k.code()).collect()),
-    );
-    c.set(
-        "id",
-        Field::I64(p.id.iter().map(|&i| i64::from(i)).collect()),
-    );
+    c.set("position", Field::F64(position));
+    c.set("velocity", Field::F64(velocity));
+    c.set("pressure", Field::F64(pressure));
+    c.set("kind", Field::I32(kind.iter().map(|&k| k as i32).collect()));
+    c.set("id", Field::I64(id));
     c
 }
 
@@ -94,6 +127,17 @@ pub fn restore<const D: usize>(
     c: &Checkpoint,
     case: &Case,
     path: &std::path::Path,
+) -> Result<Simulation<D>, CheckpointError> {
+    restore_on(c, case, path, Box::new(crate::step::exchange::Serial))
+}
+
+/// [`restore`] on the ranks of `exchange`: every rank reads and checks the whole checkpoint,
+/// and keeps its part.
+pub fn restore_on<const D: usize>(
+    c: &Checkpoint,
+    case: &Case,
+    path: &std::path::Path,
+    exchange: Box<dyn crate::step::exchange::Exchange<D>>,
 ) -> Result<Simulation<D>, CheckpointError> {
     c.check_case(case_fingerprint(case), path)?;
     let bad = |what: String| CheckpointError::Malformed {
@@ -218,5 +262,7 @@ pub fn restore<const D: usize>(
         id: ids,
         n_owned: n,
     };
-    Ok(Simulation::from_particles(case, particles, c.time, c.step))
+    Ok(Simulation::from_particles_on(
+        case, particles, c.time, c.step, exchange,
+    ))
 }

@@ -10,6 +10,7 @@ pub mod bounds;
 pub mod collision;
 pub mod correction;
 pub mod density;
+pub mod exchange;
 pub mod explicit;
 pub mod pressure;
 pub mod solver;
@@ -25,6 +26,7 @@ use crate::model::particles::{Kind, Particles, VecD};
 use crate::model::Model;
 use crate::step::bounds::{Bounds, Whereabouts};
 use crate::step::density::{free_surface, number_densities};
+use crate::step::exchange::{Exchange, Serial};
 use crate::step::solver::{PressureError, PressureSolver, SolveStats};
 use crate::step::timer::{Phase, Timers};
 
@@ -68,6 +70,14 @@ pub enum StepErrorKind {
         /// The particle's id.
         id: u32,
     },
+    /// Another rank's step failed, with this error.
+    #[error("rank {rank}: {message}")]
+    OnRank {
+        /// The rank that failed.
+        rank: usize,
+        /// Its error.
+        message: String,
+    },
     /// The flow blew up: the Courant condition drove the time step down by six orders of
     /// magnitude (a particle far faster than any in the flow).
     #[error("the flow blew up: a fluid particle moves at {u_max:.3e} m/s, so the Courant condition asks for dt = {dt:.3e} s")]
@@ -109,6 +119,15 @@ pub struct StepReport {
     pub spilled: Vec<u32>,
 }
 
+/// The values of the halo that a stage refreshes from their owners.
+#[derive(Debug, Clone, Copy)]
+enum Field {
+    /// u* and r*.
+    Motion,
+    /// p^{n+1}.
+    Pressure,
+}
+
 /// What a step carries from stage to stage: the temporary velocities and positions u* and r*
 /// (corrected in place into u^{n+1} and r^{n+1}) and what each stage leaves for the next.
 /// Every array holds one value per particle given (owned, then halo).
@@ -138,8 +157,8 @@ pub struct StepState<const D: usize> {
     pub guarded: usize,
 }
 
-/// A running simulation: the particles, the time, and what the last step left.
-#[derive(Debug, Clone)]
+/// A running simulation: the particles, the time, and what the last step left. Under MPI,
+/// this rank's part of them: its owned particles, then its halo.
 pub struct Simulation<const D: usize> {
     /// The resolved model.
     pub model: Model<D>,
@@ -157,6 +176,21 @@ pub struct Simulation<const D: usize> {
     pub timers: Timers,
     bounds: Bounds<D>,
     lists: Lists,
+    /// The other ranks ([`Serial`] on one process).
+    exchange: Box<dyn Exchange<D>>,
+}
+
+impl<const D: usize> std::fmt::Debug for Simulation<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("time", &self.time)
+            .field("step", &self.step)
+            .field("particles", &self.particles.len())
+            .field("owned", &self.particles.n_owned)
+            .field("rank", &self.exchange.rank())
+            .field("ranks", &self.exchange.ranks())
+            .finish()
+    }
 }
 
 /// The neighbour lists and pair weights, kept from step to step so that their storage is
@@ -234,6 +268,20 @@ impl<const D: usize> Simulation<D> {
 
     /// A state from given particles (a restart, or a test's own arrangement).
     pub fn from_particles(case: &Case, particles: Particles<D>, time: f64, step: u64) -> Self {
+        Self::from_particles_on(case, particles, time, step, Box::new(Serial))
+    }
+
+    /// As [`Simulation::from_particles`], on the ranks of `exchange`: every rank is given
+    /// every particle (the same ones), and keeps those of its part, with its halo.
+    pub fn from_particles_on(
+        case: &Case,
+        mut particles: Particles<D>,
+        time: f64,
+        step: u64,
+        mut exchange: Box<dyn Exchange<D>>,
+    ) -> Self {
+        let (mut n, mut surface) = (Vec::new(), Vec::new());
+        exchange.adopt(&mut particles, &mut n, &mut surface);
         let mut sim = Simulation {
             model: Model::<D>::new(case),
             particles,
@@ -244,9 +292,22 @@ impl<const D: usize> Simulation<D> {
             timers: Timers::default(),
             bounds: Bounds::of_tank(case),
             lists: Lists::default(),
+            exchange,
         };
         sim.refresh_density();
+        sim.exchange.take_seconds();
         sim
+    }
+
+    /// The other ranks, for what the run reduces over them (probes, front, frames,
+    /// checkpoints).
+    pub fn exchange(&mut self) -> &mut dyn Exchange<D> {
+        &mut *self.exchange
+    }
+
+    /// The owned particles (all on one process).
+    pub fn owned(&self) -> std::ops::Range<usize> {
+        0..self.particles.n_owned
     }
 
     /// Recomputes the number density and free surface at the current positions (for output).
@@ -264,9 +325,16 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// The time step the Courant condition allows now.
-    pub fn stable_dt(&self) -> f64 {
-        timestep::courant_dt(&self.particles, &self.model)
+    /// The largest fluid speed, of every rank, m/s.
+    pub fn u_max(&mut self) -> f64 {
+        let u = timestep::max_fluid_speed(&self.particles);
+        self.exchange.max(u)
+    }
+
+    /// The time step the Courant condition allows now (on every rank).
+    pub fn stable_dt(&mut self) -> f64 {
+        let u_max = self.u_max();
+        timestep::courant_dt_at(u_max, &self.model)
     }
 
     /// The step to take towards `end_time`, or `None` when it is reached: the stable step,
@@ -278,7 +346,7 @@ impl<const D: usize> Simulation<D> {
     /// a round-off over a whole step, once gave pressures 40% low). So a remainder within
     /// round-off of one step is taken whole, and one of between one and two steps is split in
     /// two: no step is shorter than half a stable one, and only the last two can be short.
-    pub fn dt_towards(&self, end_time: f64) -> Option<f64> {
+    pub fn dt_towards(&mut self, end_time: f64) -> Option<f64> {
         let dt = self.stable_dt();
         let remaining = end_time - self.time;
         if remaining <= 1e-9 * dt {
@@ -305,13 +373,40 @@ impl<const D: usize> Simulation<D> {
             self.time_step(&mut s, dt_limit)?; // Δt: the Courant condition
             self.neighbour_search(&mut s)?; // one search serves every operator
             self.explicit_part(&mut s)?; // (1) viscosity (Eq. 6) and gravity: u*, r*
+            self.refresh_halo(&mut s, Field::Motion); // the halo's u*, r*
             self.collisions(&mut s)?; // (2) close, approaching pairs bounce
             self.number_density(&mut s)?; // (3) n* (Eq. 3) at r*, and the free surface
             self.pressure(&mut s, solver)?; // (4) the PPE (Eq. 6), solved by the solver
+            self.refresh_halo(&mut s, Field::Pressure); // the halo's p^{n+1}
             self.correction(&mut s)?; // (5) the pressure gradient (Eq. 5): u^{n+1}, r^{n+1}
             self.commit(s) // every value checked, the new state replaces the old
         };
-        stages().map_err(|kind| StepError { step, time, kind })
+        let result = stages().map_err(|kind| StepError { step, time, kind });
+        let seconds = self.exchange.take_seconds();
+        self.timers.add(Phase::Communication, seconds);
+        result
+    }
+
+    /// Overwrites the halo's values of `field` with their owners' (nothing on one process).
+    fn refresh_halo(&mut self, s: &mut StepState<D>, field: Field) {
+        let x = &mut *self.exchange;
+        match field {
+            Field::Motion => {
+                x.refresh_vectors(&mut s.velocity);
+                x.refresh_vectors(&mut s.position);
+            }
+            Field::Pressure => x.refresh_f64(&mut s.pressure),
+        }
+    }
+
+    /// A stage's result as every rank sees it: when a rank failed, every rank fails, with the
+    /// error of the lowest failing rank (its own on that rank).
+    fn agreed<T>(&mut self, r: Result<T, StepErrorKind>) -> Result<T, StepErrorKind> {
+        let failure = r.as_ref().err().map(ToString::to_string);
+        match (self.exchange.agree(failure), r) {
+            (Ok(()), r) | (Err(_), r @ Err(_)) => r,
+            (Err((rank, message)), Ok(_)) => Err(StepErrorKind::OnRank { rank, message }),
+        }
     }
 
     /// What a stage reads (the model, the particles at the step's start) and what it may
@@ -328,12 +423,10 @@ impl<const D: usize> Simulation<D> {
     /// Δt from the Courant condition on the velocities at the step's start, capped by
     /// `dt_limit` ([`timestep::stable_dt`]).
     fn time_step(&mut self, s: &mut StepState<D>, dt_limit: f64) -> Result<(), StepErrorKind> {
-        let stable = self.stable_dt();
+        let u_max = self.u_max();
+        let stable = timestep::courant_dt_at(u_max, &self.model);
         if stable < 1e-6 * self.model.numerics.dt_max {
-            return Err(StepErrorKind::Unstable {
-                u_max: timestep::max_fluid_speed(&self.particles),
-                dt: stable,
-            });
+            return Err(StepErrorKind::Unstable { u_max, dt: stable });
         }
         s.dt = stable.min(dt_limit);
         Ok(())
@@ -351,7 +444,7 @@ impl<const D: usize> Simulation<D> {
         let (m, p, lists, timers) = self.parts();
         let fluid_radius = m.viscous.re.max(m.pressure_search_radius);
         lists.weights.clear();
-        timers
+        let found = timers
             .time(Phase::NeighbourSearch, || {
                 lists.long.rebuild(
                     &p.position,
@@ -365,7 +458,8 @@ impl<const D: usize> Simulation<D> {
                     Some((&mut lists.short, m.pressure_search_radius)),
                 )
             })
-            .map_err(StepErrorKind::Neighbours)
+            .map_err(StepErrorKind::Neighbours);
+        self.agreed(found)
     }
 
     /// (1) The explicit part: viscosity (Eq. 6 at the velocity radius) and gravity.
@@ -375,13 +469,15 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// (2) The collision model, when the case has it on.
+    /// (2) The collision model, when the case has it on (then the halo's u* and r* are
+    /// refreshed again).
     fn collisions(&mut self, s: &mut StepState<D>) -> Result<(), StepErrorKind> {
         let (m, p, lists, timers) = self.parts();
         if m.numerics.collision.enabled {
             timers.time(Phase::Collision, || {
                 collision::collide(p, &lists.short, m, s)
             });
+            self.refresh_halo(s, Field::Motion);
         }
         Ok(())
     }
@@ -405,14 +501,21 @@ impl<const D: usize> Simulation<D> {
         s: &mut StepState<D>,
         solver: &mut dyn PressureSolver,
     ) -> Result<(), StepErrorKind> {
-        let (m, p, lists, timers) = self.parts();
+        let (m, p, lists, timers) = (
+            &self.model,
+            &self.particles,
+            &mut self.lists,
+            &mut self.timers,
+        );
+        let x = &mut *self.exchange;
         let ppe = timers.time(Phase::Assembly, || {
             let w = lists.weights.of(&m.laplacian, &s.position, &lists.short);
-            pressure::assemble(p, s, &lists.short, w, m)
+            pressure::assemble(p, s, &lists.short, w, m, x)
         });
-        (s.unknowns, s.guarded) = (ppe.particle.len(), ppe.guarded);
-        let (pressure, solve) =
-            pressure::solve(ppe, &p.pressure, solver, m.numerics.ppe.clamp_negative)?;
+        (s.unknowns, s.guarded) = (ppe.matrix.global_rows, ppe.guarded);
+        let solved = pressure::solve(ppe, &p.pressure, solver, m.numerics.ppe.clamp_negative);
+        let (pressure, solve) = self.agreed(solved)?;
+        let timers = &mut self.timers;
         timers.add(Phase::SolverSetup, solve.setup_seconds);
         timers.add(Phase::Solve, solve.solve_seconds);
         (s.pressure, s.solve) = (pressure, solve);
@@ -431,8 +534,12 @@ impl<const D: usize> Simulation<D> {
 
     /// The new state replaces the old, once every value is finite and no fluid particle
     /// escaped; then the particles that spilled out of the open tank leave.
+    ///
+    /// Then, under MPI, the particles that crossed into another rank's part move there and
+    /// the halo is rebuilt for the next step (a no-op on one process).
     fn commit(&mut self, s: StepState<D>) -> Result<StepReport, StepErrorKind> {
-        self.check(&s)?;
+        let checked = self.check(&s);
+        self.agreed(checked)?;
         self.particles.velocity = s.velocity;
         self.particles.position = s.position;
         self.particles.pressure = s.pressure;
@@ -440,20 +547,29 @@ impl<const D: usize> Simulation<D> {
         self.free_surface = s.surface;
         self.time += s.dt;
         self.step += 1;
+        self.particles.drop_halo();
         let spilled = self.remove_spilled();
+        let x = &mut *self.exchange;
+        x.redistribute(
+            &mut self.particles,
+            &mut self.number_density,
+            &mut self.free_surface,
+        );
+        let n_fluid = x.sum(self.particles.count(Kind::Fluid) as u64) as usize;
+        let collisions = x.sum(s.collisions as u64) as usize;
         Ok(StepReport {
             dt: s.dt,
             solve: s.solve,
-            u_max: timestep::max_fluid_speed(&self.particles),
-            n_fluid: self.particles.count(Kind::Fluid),
+            u_max: self.u_max(),
+            n_fluid,
             unknowns: s.unknowns,
-            collisions: s.collisions,
+            collisions,
             guarded: s.guarded,
             spilled,
         })
     }
 
-    /// Removes the fluid particles that have passed over a wall, returning their ids.
+    /// Removes the owned fluid particles that have passed over a wall, returning their ids.
     fn remove_spilled(&mut self) -> Vec<u32> {
         let p = &self.particles;
         let gone: Vec<bool> = (0..p.n_owned)

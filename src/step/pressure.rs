@@ -13,12 +13,18 @@
 //! (p_j = 0) adds a_ij to the diagonal only; dummy particles carry no pressure and do not take
 //! part. γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
 //! (2001); both are off (1 and 0) in the paper's case.
+//!
+//! Under MPI each rank assembles the rows of its owned unknowns, numbered after those of the
+//! ranks before it (so each rank's rows are contiguous, as `mpiaij` wants them), and learns the
+//! numbers of its halo's unknowns from their owners ([`Exchange::refresh_indices`]): every
+//! column of its rows is then known, and no entry is ever sent to another rank.
 
 use crate::case::Source;
 use crate::model::neighbours::{NeighbourList, PairValues};
 use crate::model::operators::OUTSIDE;
 use crate::model::particles::Particles;
 use crate::model::Model;
+use crate::step::exchange::Exchange;
 use crate::step::solver::{PressureSolver, SolveStats};
 use crate::step::sparse::{CsrMatrix, Index};
 use crate::step::{StepErrorKind, StepState};
@@ -31,8 +37,10 @@ pub struct Ppe {
     pub matrix: CsrMatrix,
     /// The right-hand side b.
     pub rhs: Vec<f64>,
-    /// The particle of each row.
+    /// The (local) particle of each row.
     pub particle: Vec<u32>,
+    /// Every particle's unknown (global row), −1 for none: owned, then halo.
+    pub unknown: Vec<Index>,
     /// Particles set to p = 0 by the cluster guard this step.
     pub guarded: usize,
 }
@@ -41,28 +49,33 @@ pub struct Ppe {
 /// free surface, applying the cluster guard when the case asks for it. `weights` are those of
 /// the Laplacian's kernel for the pairs of `neighbours` at r*
 /// ([`crate::model::operators::pair_weights`]).
+///
+/// Collective under MPI: `x` numbers the unknowns across the ranks, and the cluster guard
+/// follows clusters across them.
 pub fn assemble<const D: usize>(
     p: &Particles<D>,
     s: &StepState<D>,
     neighbours: &NeighbourList,
     weights: &PairValues<f64>,
     m: &Model<D>,
+    x: &mut dyn Exchange<D>,
 ) -> Ppe {
     let mut surface = s.surface.to_vec();
     let mut guarded = 0;
     loop {
-        let (ppe, anchored) = assemble_once(p, s, &surface, neighbours, weights, m);
+        let (ppe, anchored) = assemble_once(p, s, &surface, neighbours, weights, m, x);
         if !m.numerics.ppe.cluster_guard || m.numerics.ppe.compressibility > 0.0 {
             return ppe;
         }
-        let loose = unanchored_rows(&ppe.matrix, &anchored);
-        if loose.is_empty() {
+        let loose = unanchored_rows(&ppe, &anchored, p.n_owned, x);
+        let loose_anywhere = x.sum(loose.len() as u64);
+        if loose_anywhere == 0 {
             return Ppe { guarded, ..ppe };
         }
         // A cluster that touches no free-surface particle (a drop in flight whose particles all
         // have full number density, say) has only Neumann conditions: its matrix is singular.
         // Its pressure is then set to zero, the ambient pressure, as for the free surface.
-        guarded += loose.len();
+        guarded += loose_anywhere as usize;
         for r in loose {
             surface[ppe.particle[r] as usize] = true;
         }
@@ -80,19 +93,24 @@ fn assemble_once<const D: usize>(
     neighbours: &NeighbourList,
     weights: &PairValues<f64>,
     m: &Model<D>,
+    x: &mut dyn Exchange<D>,
 ) -> (Ppe, Vec<bool>) {
     let (kind, dt) = (&p.kind, s.dt);
     let n_all = s.position.len();
-    // Unknown numbering: owned particles with a pressure, off the surface, in index order.
-    // (Under MPI the halo's numbers come from their owners, offset by the rank's first row.)
-    let mut unknown = vec![-1 as Index; n_all];
+    // Unknown numbering: owned particles with a pressure, off the surface, in index order,
+    // after the ranks before this one; the halo's numbers come from their owners.
     let mut particle = Vec::new();
     for i in 0..p.n_owned {
         if kind[i].has_pressure() && !surface[i] {
-            unknown[i] = particle.len() as Index;
             particle.push(i as u32);
         }
     }
+    let (first_row, global_rows) = x.offset(particle.len());
+    let mut unknown = vec![-1 as Index; n_all];
+    for (k, &i) in particle.iter().enumerate() {
+        unknown[i as usize] = (first_row + k) as Index;
+    }
+    x.refresh_indices(&mut unknown);
     let k = &m.laplacian;
     let coef = 2.0 * D as f64 / (k.n0 * k.lambda);
     let rho_dt2 = m.density / (dt * dt);
@@ -184,8 +202,8 @@ fn assemble_once<const D: usize>(
             debug_assert_eq!(at, col.len());
         });
     let matrix = CsrMatrix {
-        first_row: 0,
-        global_rows: particle.len(),
+        first_row,
+        global_rows,
         row_ptr,
         col,
         val,
@@ -195,6 +213,7 @@ fn assemble_once<const D: usize>(
             matrix,
             rhs,
             particle,
+            unknown,
             guarded: 0,
         },
         anchored,
@@ -202,10 +221,38 @@ fn assemble_once<const D: usize>(
 }
 
 /// Rows of the connected components (through the matrix's off-diagonal entries) that hold no
-/// anchored row.
-fn unanchored_rows(a: &CsrMatrix, anchored: &[bool]) -> Vec<usize> {
+/// anchored row, on every rank.
+///
+/// Each rank joins its rows and the halo unknowns they reach into local components
+/// (union-find); a component is anchored when a row of it is, or a halo unknown whose owner
+/// found it anchored. The owners' flags reach the halo by [`Exchange::refresh_flags`], and the
+/// rounds repeat until no rank's flags change: a cluster spread over k ranks in a row takes
+/// about k rounds. On one process there is no halo, and the second round finds nothing new.
+fn unanchored_rows<const D: usize>(
+    ppe: &Ppe,
+    anchored: &[bool],
+    n_owned: usize,
+    x: &mut dyn Exchange<D>,
+) -> Vec<usize> {
+    let a = &ppe.matrix;
     let n = a.n_rows();
-    let mut parent: Vec<usize> = (0..n).collect();
+    let first = a.first_row as Index;
+    // Nodes: the rows, then the halo's particles (those that are unknowns take part).
+    let halo = ppe.unknown.len() - n_owned;
+    let halo_node: std::collections::HashMap<Index, usize> = ppe.unknown[n_owned..]
+        .iter()
+        .enumerate()
+        .filter(|(_, &u)| u >= 0)
+        .map(|(k, &u)| (u, n + k))
+        .collect();
+    let node = |c: Index| -> usize {
+        if c >= first && ((c - first) as usize) < n {
+            (c - first) as usize
+        } else {
+            halo_node[&c]
+        }
+    };
+    let mut parent: Vec<usize> = (0..n + halo).collect();
     fn find(parent: &mut [usize], mut x: usize) -> usize {
         while parent[x] != x {
             parent[x] = parent[parent[x]];
@@ -215,19 +262,39 @@ fn unanchored_rows(a: &CsrMatrix, anchored: &[bool]) -> Vec<usize> {
     }
     for r in 0..n {
         for &c in &a.col[a.row_ptr[r] as usize..a.row_ptr[r + 1] as usize] {
-            let (x, y) = (find(&mut parent, r), find(&mut parent, c as usize));
+            let (x, y) = (find(&mut parent, r), find(&mut parent, node(c)));
             if x != y {
                 parent[x.max(y)] = x.min(y);
             }
         }
     }
-    let mut root_anchored = vec![false; n];
-    for (r, _) in anchored.iter().enumerate().filter(|(_, &a)| a) {
-        let root = find(&mut parent, r);
-        root_anchored[root] = true;
+    let root: Vec<usize> = (0..n + halo).map(|v| find(&mut parent, v)).collect();
+    // Per particle, owned then halo: whether its row is known to be anchored.
+    let mut flag = vec![false; ppe.unknown.len()];
+    for (r, &i) in ppe.particle.iter().enumerate() {
+        flag[i as usize] = anchored[r];
+    }
+    loop {
+        x.refresh_flags(&mut flag);
+        let mut root_anchored = vec![false; n + halo];
+        for (r, &i) in ppe.particle.iter().enumerate() {
+            root_anchored[root[r]] |= flag[i as usize];
+        }
+        for k in 0..halo {
+            root_anchored[root[n + k]] |= flag[n_owned + k] && ppe.unknown[n_owned + k] >= 0;
+        }
+        let mut changed = false;
+        for (r, &i) in ppe.particle.iter().enumerate() {
+            let now = root_anchored[root[r]];
+            changed |= now != flag[i as usize];
+            flag[i as usize] = now;
+        }
+        if !x.any(changed) {
+            break;
+        }
     }
     (0..n)
-        .filter(|&r| !root_anchored[find(&mut parent, r)])
+        .filter(|&r| !flag[ppe.particle[r] as usize])
         .collect()
 }
 
@@ -263,17 +330,25 @@ pub fn solve(
 mod tests {
     use super::*;
 
+    use crate::step::exchange::Serial;
+
     #[test]
     fn an_isolated_pair_is_unanchored_and_a_touching_pair_is_not() {
         // Rows 0-1 linked, row 2 alone; only row 1 touches a Dirichlet particle.
-        let a = CsrMatrix {
-            first_row: 0,
-            global_rows: 3,
-            row_ptr: vec![0, 2, 4, 5],
-            col: vec![0, 1, 0, 1, 2],
-            val: vec![1.0, -1.0, -1.0, 2.0, 1.0],
+        let ppe = Ppe {
+            matrix: CsrMatrix {
+                first_row: 0,
+                global_rows: 3,
+                row_ptr: vec![0, 2, 4, 5],
+                col: vec![0, 1, 0, 1, 2],
+                val: vec![1.0, -1.0, -1.0, 2.0, 1.0],
+            },
+            particle: vec![0, 1, 2],
+            unknown: vec![0, 1, 2],
+            ..Ppe::default()
         };
-        assert_eq!(unanchored_rows(&a, &[false, true, false]), vec![2]);
-        assert_eq!(unanchored_rows(&a, &[false, false, false]), vec![0, 1, 2]);
+        let loose = |anchored: &[bool]| unanchored_rows::<2>(&ppe, anchored, 3, &mut Serial);
+        assert_eq!(loose(&[false, true, false]), vec![2]);
+        assert_eq!(loose(&[false, false, false]), vec![0, 1, 2]);
     }
 }

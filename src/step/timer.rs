@@ -24,13 +24,15 @@ pub enum Phase {
     Solve,
     /// Pressure gradient, velocity and position correction.
     Correction,
+    /// MPI: halo refreshes, reductions, migration and rebalancing (0 on one process).
+    Communication,
     /// Writing results.
     Output,
 }
 
 impl Phase {
     /// Every phase.
-    pub const ALL: [Phase; 9] = [
+    pub const ALL: [Phase; 10] = [
         Phase::NeighbourSearch,
         Phase::Explicit,
         Phase::Collision,
@@ -39,6 +41,7 @@ impl Phase {
         Phase::SolverSetup,
         Phase::Solve,
         Phase::Correction,
+        Phase::Communication,
         Phase::Output,
     ];
 
@@ -53,6 +56,7 @@ impl Phase {
             Phase::SolverSetup => "solver_setup",
             Phase::Solve => "solve",
             Phase::Correction => "correction",
+            Phase::Communication => "communication",
             Phase::Output => "output",
         }
     }
@@ -61,7 +65,7 @@ impl Phase {
 /// Seconds spent in each phase.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Timers {
-    seconds: [f64; 9],
+    seconds: [f64; 10],
 }
 
 impl Timers {

@@ -42,10 +42,15 @@ pub fn stable_dt(
     dt
 }
 
-/// The time step for the particles as they are.
+/// The time step for the particles as they are (on one process).
 pub fn courant_dt<const D: usize>(p: &Particles<D>, m: &Model<D>) -> f64 {
+    courant_dt_at(max_fluid_speed(p), m)
+}
+
+/// The time step of a model when the largest fluid speed is `u_max`.
+pub fn courant_dt_at<const D: usize>(u_max: f64, m: &Model<D>) -> f64 {
     stable_dt(
-        max_fluid_speed(p),
+        u_max,
         m.l0,
         m.numerics.courant,
         m.numerics.dt_max,
