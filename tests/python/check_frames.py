@@ -5,8 +5,9 @@
 
 1. pyvista reads OUTDIR/particles.pvd: at every time value the data set has every point array
    with the right component count and type, and as many points as its cells;
-2. VTK's own vtkXMLUnstructuredGridReader opens every listed .vtu without an error, and agrees
-   with pyvista on the point count, the pressures and the TimeValue field data.
+2. VTK's own vtkXMLUnstructuredGridReader opens every listed .vtu (vtkXMLPUnstructuredGridReader
+   every .pvtu of an MPI run, with its pieces) without an error, and agrees with pyvista on the
+   point count, the pressures and the TimeValue field data.
 
 With --expected, a JSON sidecar written by the producer, the script also checks:
   {"times": [t0, t1, ...], "files": ["particles_00000.vtu", ...],
@@ -76,12 +77,15 @@ def check_arrays(where, mesh):
 
 
 def read_with_vtk(path):
-    """Reads a .vtu with VTK's own reader; returns (output, [error messages])."""
+    """Reads a .vtu (or .pvtu) with VTK's own reader; returns (output, [error messages])."""
     errors = []
-    reader = vtk.vtkXMLUnstructuredGridReader()
+    if path.endswith(".pvtu"):
+        reader = vtk.vtkXMLPUnstructuredGridReader()
+    else:
+        reader = vtk.vtkXMLUnstructuredGridReader()
     reader.AddObserver("ErrorEvent", lambda obj, ev: errors.append(f"{ev} from {obj.GetClassName()}"))
     if not reader.CanReadFile(path):
-        return None, [f"vtkXMLUnstructuredGridReader cannot read {path}"]
+        return None, [f"{reader.GetClassName()} cannot read {path}"]
     reader.SetFileName(path)
     reader.Update()
     return reader.GetOutput(), errors
