@@ -101,8 +101,11 @@ fn states(dir: &Path) -> Vec<State> {
         .collect()
 }
 
-/// (step, n_fluid, ksp_reason) of every row of `steps.csv`.
-fn steps(dir: &Path) -> Vec<(String, String, String)> {
+/// (step, n_fluid, ksp_reason) of a row of `steps.csv`.
+type Row = (String, String, String);
+
+/// Every row of `steps.csv`.
+fn steps(dir: &Path) -> Vec<Row> {
     let (h, rows) = csv(&dir.join("steps.csv"));
     let col = |n: &str| h.iter().position(|c| c == n).unwrap();
     let (s, f, r) = (col("step"), col("n_fluid"), col("ksp_reason"));
@@ -143,7 +146,7 @@ fn differences(a: &[State], b: &[State], what: &str) -> (f64, f64) {
 fn agree(name: &str, case: &str, max_steps: &str, counts: &[usize]) -> Vec<(usize, f64, f64)> {
     let root = fresh_dir("mpi", name);
     let case = case_file(&root, "case.toml", &every_step(case));
-    let mut reference: Option<(Vec<State>, Vec<(String, String, String)>)> = None;
+    let mut reference: Option<(Vec<State>, Vec<Row>)> = None;
     let mut figures = Vec::new();
     for &n in counts {
         let out = root.join(format!("n{n}"));
