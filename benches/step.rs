@@ -3,13 +3,21 @@
 //! the PETSc options of `MPS_BENCH_PETSC` (default: CG with ICC).
 //!
 //! `cargo bench --bench step` runs every case with ICC and then with BoomerAMG (each solver in
-//! its own process: PETSc is initialised once per process). Environment:
-//! `MPS_BENCH_CASES=paper,2d,3d` picks cases, `MPS_BENCH_STEPS` the steps per case.
+//! its own process: PETSc is initialised once per process), then the scaling benchmark: the
+//! 2D and 3D cases under `mpirun -n 1` and `-n 2`, both with CG and BoomerAMG and one thread
+//! per rank (`RAYON_NUM_THREADS=1`, `OMP_NUM_THREADS=1` for hypre), printing each stage's time on each rank, communication
+//! included, and the speedup. Environment: `MPS_BENCH_CASES=paper,2d,3d` picks cases,
+//! `MPS_BENCH_STEPS` the steps per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or
+//! runs only them, `MPS_BENCH_RANKS=1,2` their rank counts.
 
 use mps::case::Case;
+use mps::domain::Decomposition;
+use mps::model::geometry;
 use mps::model::particles::Kind;
+use mps::model::Model;
 use mps::petsc::pressure_solver::{set_default_options, PetscPressureSolver};
 use mps::petsc::Petsc;
+use mps::step::exchange::{Exchange, Serial};
 use mps::step::timer::Timers;
 use mps::step::Simulation;
 use std::path::Path;
@@ -37,7 +45,14 @@ fn rss_bytes() -> f64 {
 }
 
 fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
-    let mut sim = Simulation::<D>::new(case);
+    let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
+        // The slabs along x, the tank's longest axis.
+        Box::new(Decomposition::new(0, Model::<D>::new(case).search_radius))
+    } else {
+        Box::new(Serial)
+    };
+    let mut sim =
+        Simulation::<D>::from_particles_on(case, geometry::build::<D>(case), 0.0, 0, exchange);
     let mut solver = PetscPressureSolver::new(petsc).unwrap();
     // A first stretch to leave the start-up (particles at rest, dt at its cap) behind.
     let warm = (steps / 5).max(2);
@@ -57,37 +72,96 @@ fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
             .iterations;
     }
     let wall = t.elapsed().as_secs_f64();
-    let n = sim.particles.len();
+    let owned = sim.particles.n_owned as u64;
+    let fluid = sim.particles.count(Kind::Fluid) as u64;
+    let x = sim.exchange();
+    let (ranks, rank) = (x.ranks(), x.rank());
+    let n = x.sum(owned) as usize;
+    let fluid = x.sum(fluid);
     let rate = n as f64 * steps as f64 / wall;
     let (ksp, pc) = solver.types().unwrap();
+    // Every rank's phases and particles, printed by rank 0.
+    let mine: Vec<f64> = sim
+        .timers
+        .entries()
+        .map(|(_, s)| s)
+        .chain([owned as f64, rss_bytes()])
+        .collect();
+    let all = sim.exchange().gather_f64(&mine);
+    if rank != 0 {
+        return;
+    }
     println!(
-        "{name}: {D}D, {n} particles ({} fluid), {steps} steps, {ksp}+{pc}: {:.3e} particle-steps/s, {:.2} ms/step, mean KSP iterations {:.1}, peak RSS {:.0} bytes/particle",
-        sim.particles.count(Kind::Fluid),
+        "{name}: {D}D, {n} particles ({fluid} fluid), {ranks} rank(s), {steps} steps, {ksp}+{pc}: {:.3e} particle-steps/s, {:.2} ms/step, mean KSP iterations {:.1}, peak RSS {:.0} bytes/particle (rank 0)",
         rate,
         1e3 * wall / steps as f64,
         its as f64 / steps as f64,
-        rss_bytes() / n as f64
+        rss_bytes() / owned.max(1) as f64
     );
-    let total = sim.timers.total();
-    let shares: Vec<String> = sim
-        .timers
-        .entries()
-        .filter(|(_, s)| *s > 0.0)
-        .map(|(k, s)| format!("{k} {:.0}%", 100.0 * s / total))
-        .collect();
-    println!("  phases: {}", shares.join(", "));
+    let names: Vec<&str> = sim.timers.entries().map(|(k, _)| k).collect();
+    for (r, row) in all.chunks(names.len() + 2).enumerate() {
+        let total: f64 = row[..names.len()].iter().sum();
+        let shares: Vec<String> = names
+            .iter()
+            .zip(row)
+            .filter(|(_, s)| **s > 0.0)
+            .map(|(k, s)| {
+                format!(
+                    "{k} {:.2} ms ({:.0}%)",
+                    1e3 * s / steps as f64,
+                    100.0 * s / total
+                )
+            })
+            .collect();
+        println!(
+            "  rank {r} ({:.0} particles): per step {}",
+            row[names.len()],
+            shares.join(", ")
+        );
+    }
+}
+
+/// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
+/// BoomerAMG at every count.
+fn scaling() {
+    let ranks = std::env::var("MPS_BENCH_RANKS").unwrap_or_else(|_| "1,2".into());
+    let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "2d,3d".into());
+    let cases: Vec<&str> = cases.split(',').filter(|c| *c != "paper").collect();
+    for case in cases {
+        for n in ranks.split(',') {
+            let status = std::process::Command::new("mpirun")
+                .args(["--oversubscribe", "-n", n])
+                .arg(std::env::current_exe().unwrap())
+                .env("MPS_BENCH_PETSC", "-ksp_type cg -pc_type hypre")
+                .env("MPS_BENCH_CASES", case)
+                .env("RAYON_NUM_THREADS", "1")
+                // Debian's hypre is built with OpenMP: one thread per rank there too.
+                .env("OMP_NUM_THREADS", "1")
+                .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+                .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+                .status()
+                .expect("mpirun (Open MPI) for the scaling runs");
+            assert!(status.success());
+        }
+    }
 }
 
 fn main() {
     // `cargo bench` passes `--bench`; each solver runs in a child process of this program.
     let options = std::env::var("MPS_BENCH_PETSC").ok();
     let Some(options) = options else {
-        for opts in ["-ksp_type cg -pc_type icc", "-ksp_type cg -pc_type hypre"] {
-            let status = std::process::Command::new(std::env::current_exe().unwrap())
-                .env("MPS_BENCH_PETSC", opts)
-                .status()
-                .unwrap();
-            assert!(status.success());
+        let mode = std::env::var("MPS_BENCH_SCALING").unwrap_or_default();
+        if mode != "only" {
+            for opts in ["-ksp_type cg -pc_type icc", "-ksp_type cg -pc_type hypre"] {
+                let status = std::process::Command::new(std::env::current_exe().unwrap())
+                    .env("MPS_BENCH_PETSC", opts)
+                    .status()
+                    .unwrap();
+                assert!(status.success());
+            }
+        }
+        if mode != "no" {
+            scaling();
         }
         return;
     };
