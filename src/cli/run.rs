@@ -371,7 +371,7 @@ fn wrote_boundary(dir: &Path) -> bool {
     };
     pvd.entries()
         .last()
-        .and_then(|e| output::read_vtu(&dir.join(&e.file)).ok())
+        .and_then(|e| output::read_frame(&dir.join(&e.file)).ok())
         .is_some_and(|f| f.particle_type.iter().any(|&t| t != output::FLUID))
 }
 

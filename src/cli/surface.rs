@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Context};
 use clap::Args;
 use mps::case::Case;
-use mps::output::{read_vtu, Pvd, PvdEntry, FLUID, PVD_FILE};
+use mps::output::{read_frame, Pvd, PvdEntry, FLUID, PVD_FILE};
 use mps::petsc::Petsc;
 use mps::surface::{render_povray, surface_stem, write_frame_surface, FrameSurface};
 
@@ -138,7 +138,7 @@ pub fn surface(petsc: &Petsc, args: &SurfaceArgs) -> anyhow::Result<ExitCode> {
     let mut text = String::new();
     for (index, entry) in chosen {
         let path = args.frames.dir.join(&entry.file);
-        let frame = read_vtu(&path)?;
+        let frame = read_frame(&path)?;
         if !frame.particle_type.contains(&FLUID) {
             bail!("{}: the frame has no fluid particles", path.display());
         }

@@ -16,7 +16,7 @@ pub mod validation;
 use std::path::{Path, PathBuf};
 
 use crate::case::CaseError;
-use crate::output::{read_vtu, write_atomic_bytes, Frame, OutputError, RunRecord, RUN_JSON};
+use crate::output::{self, write_atomic_bytes, Frame, OutputError, RunRecord, RUN_JSON};
 use crate::study::plot::PlotError;
 
 /// Why a study could not start, run, read its runs or write its results.
@@ -141,7 +141,7 @@ fn read_record(dir: &Path) -> Result<RunRecord, StudyError> {
 /// A run's particle file `file` (relative to its folder `dir`).
 fn read_frame(dir: &Path, file: &str) -> Result<Frame, StudyError> {
     let path = dir.join(file);
-    read_vtu(&path).map_err(|source| StudyError::Record { path, source })
+    output::read_frame(&path).map_err(|source| StudyError::Record { path, source })
 }
 
 /// Creates a folder and its parents.
