@@ -84,6 +84,8 @@ pub struct Decomposition {
     n_owned: usize,
     /// Times the slabs were cut anew.
     rebalances: u64,
+    /// Cuts for the next [`Exchange::adopt`] to take (a checkpoint's), instead of cutting.
+    reuse: Option<Vec<f64>>,
     seconds: f64,
 }
 
@@ -127,6 +129,7 @@ impl Decomposition {
             recv: vec![0; size],
             n_owned: 0,
             rebalances: 0,
+            reuse: None,
             seconds: 0.0,
         }
     }
@@ -444,7 +447,10 @@ impl<const D: usize> Exchange<D> for Decomposition {
             .collect();
         let lo = points.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
         let hi = points.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
-        self.cuts = slabs::balanced_cuts(&points, self.size, (lo, hi), &mut |_| ());
+        self.cuts = match self.reuse.take() {
+            Some(cuts) => cuts,
+            None => slabs::balanced_cuts(&points, self.size, (lo, hi), &mut |_| ()),
+        };
         let mine: Vec<bool> = points
             .iter()
             .map(|p| slabs::owner(&self.cuts, p.0) == self.rank)
@@ -476,6 +482,17 @@ impl<const D: usize> Exchange<D> for Decomposition {
         self.migrate(particles, number_density, free_surface);
         self.build_halo(particles);
         self.seconds += t.elapsed().as_secs_f64();
+    }
+
+    fn layout(&self) -> Vec<f64> {
+        self.cuts.clone()
+    }
+
+    fn reuse_layout(&mut self, layout: &[f64]) {
+        let fits = layout.len() + 1 == self.size
+            && layout.windows(2).all(|w| w[0] <= w[1])
+            && layout.iter().all(|c| !c.is_nan());
+        self.reuse = fits.then(|| layout.to_vec());
     }
 
     fn take_seconds(&mut self) -> f64 {

@@ -72,6 +72,7 @@ pub fn checkpoint<const D: usize>(
     let id: Vec<i64> = p.id[owned].iter().map(|&i| i64::from(i)).collect();
     let x = sim.exchange();
     let (ranks, rank) = (x.ranks(), x.rank());
+    let layout = x.layout();
     let mut position = x.gather_f64(&position);
     let mut velocity = x.gather_f64(&velocity);
     let mut pressure = x.gather_f64(&pressure);
@@ -109,8 +110,17 @@ pub fn checkpoint<const D: usize>(
     c.set("pressure", Field::F64(pressure));
     c.set("kind", Field::I32(kind.iter().map(|&k| k as i32).collect()));
     c.set("id", Field::I64(id));
+    if ranks > 1 {
+        // The parts, so that a resume on as many ranks continues bit for bit.
+        c.set(LAYOUT, Field::F64(layout));
+    }
     c
 }
+
+/// The checkpoint field holding the parts of an MPI run ([`Exchange::layout`]).
+///
+/// [`Exchange::layout`]: crate::step::exchange::Exchange::layout
+const LAYOUT: &str = "mpi_layout";
 
 /// Rebuilds a simulation from a checkpoint of the same case.
 ///
@@ -137,8 +147,11 @@ pub fn restore_on<const D: usize>(
     c: &Checkpoint,
     case: &Case,
     path: &std::path::Path,
-    exchange: Box<dyn crate::step::exchange::Exchange<D>>,
+    mut exchange: Box<dyn crate::step::exchange::Exchange<D>>,
 ) -> Result<Simulation<D>, CheckpointError> {
+    if let Ok(layout) = c.f64s(LAYOUT) {
+        exchange.reuse_layout(layout);
+    }
     c.check_case(case_fingerprint(case), path)?;
     let bad = |what: String| CheckpointError::Malformed {
         path: path.to_owned(),

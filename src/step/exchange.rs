@@ -83,6 +83,17 @@ pub trait Exchange<const D: usize> {
         free_surface: &mut Vec<bool>,
     );
 
+    /// The layout of the parts (the cuts of the slabs; none on one process), for a checkpoint
+    /// to keep: resumed on as many ranks, the run takes up the same parts and so continues
+    /// bit for bit.
+    fn layout(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Asks the next [`Exchange::adopt`] to use `layout` (from a checkpoint), if it fits this
+    /// number of ranks, instead of cutting anew.
+    fn reuse_layout(&mut self, _layout: &[f64]) {}
+
     /// Seconds spent communicating since the last call (then reset).
     fn take_seconds(&mut self) -> f64 {
         0.0
