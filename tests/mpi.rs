@@ -497,3 +497,131 @@ fn signals_under_mpirun_checkpoint_and_resume() {
         assert!(o.status.success(), "resume: {}", text(&o));
     }
 }
+
+/// A fluid particle that escapes (to the sky, under an upward gravity: the walls hold against
+/// any sideways one) stops every rank with that rank's error, as it stops the serial run: the
+/// same status, `failed` in run.json, the last good state kept.
+#[test]
+fn an_escaped_particle_on_one_rank_stops_every_rank() {
+    let _job = one_job();
+    if !mpirun_available() {
+        return;
+    }
+    let root = fresh_dir("mpi", "escape");
+    let case = case_file(
+        &root,
+        "case.toml",
+        &with(
+            common::SMALL_DAM_BREAK,
+            "[run]",
+            "[physics]\ngravity = [0.0, 2000.0]\n\n[run]",
+        ),
+    );
+    let mut status = Vec::new();
+    for n in [1, 3] {
+        let out = root.join(format!("n{n}"));
+        let o = mpirun(
+            n,
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "-q",
+            ],
+        );
+        let t = text(&o);
+        assert!(t.contains("escaped the tank"), "-n {n}: {t}");
+        let record = std::fs::read_to_string(out.join("run.json")).unwrap();
+        assert!(record.contains("\"status\": \"failed\""), "{record}");
+        assert!(record.contains("escaped the tank"), "{record}");
+        assert!(std::fs::read_dir(&out)
+            .unwrap()
+            .any(|e| mps::output::is_checkpoint_name(&e.unwrap().file_name().to_string_lossy())));
+        status.push(o.status.code());
+    }
+    assert_eq!(status[0], status[1], "exit status on 1 and 3 ranks");
+}
+
+/// A panic on one rank ends the whole job (MPI_Abort) at once: the other ranks, waiting for
+/// it in the next exchange, do not hang.
+#[test]
+fn a_panic_on_one_rank_aborts_the_job() {
+    let _job = one_job();
+    if !mpirun_available() {
+        return;
+    }
+    let root = fresh_dir("mpi", "panic");
+    let case = case_file(&root, "case.toml", common::SMALL_DAM_BREAK);
+    let out = root.join("out");
+    let start = std::time::Instant::now();
+    let o = command(
+        2,
+        &[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ],
+    )
+    .env("MPS_TEST_PANIC_AT", "1:5")
+    .output()
+    .unwrap();
+    let t = text(&o);
+    assert!(!o.status.success(), "{t}");
+    assert!(t.contains("a panic on request after step 5"), "{t}");
+    assert!(t.contains("aborting every rank"), "{t}");
+    assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
+}
+
+/// A checkpoint of two ranks resumed on two holds the parts they had, so the resumed run ends
+/// bit for bit where a run that was never stopped ends.
+#[test]
+fn a_resume_on_as_many_ranks_is_bit_for_bit() {
+    let _job = one_job();
+    if !mpirun_available() {
+        return;
+    }
+    let root = fresh_dir("mpi", "bits");
+    let case = case_file(&root, "case.toml", common::SMALL_DAM_BREAK);
+    let case = case.to_str().unwrap();
+    let (whole, part) = (root.join("whole"), root.join("part"));
+    for (dir, steps) in [(&whole, "60"), (&part, "30")] {
+        let o = mpirun(
+            3,
+            &[
+                "run",
+                case,
+                "--out",
+                dir.to_str().unwrap(),
+                "--max-steps",
+                steps,
+                "-q",
+            ],
+        );
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let o = mpirun(
+        3,
+        &[
+            "run",
+            "--resume",
+            part.to_str().unwrap(),
+            "--max-steps",
+            "30",
+            "-q",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    for name in [
+        "checkpoint_0000000060.bin",
+        "steps.csv",
+        "probes.csv",
+        "front.csv",
+    ] {
+        let a = std::fs::read(whole.join(name)).unwrap();
+        let b = std::fs::read(part.join(name)).unwrap();
+        assert!(a == b, "{name} differs");
+    }
+}

@@ -264,7 +264,11 @@ fn run_case<const D: usize>(
     let stop_flag = Arc::clone(&stop);
     let signal_seen = Arc::clone(&signal);
     let last_step = args.max_steps.map(|n| sim.step.saturating_add(n));
+    let panic_at = panic_at(petsc.rank());
     let result = run_to(case, &mut sim, &mut solver, end, &mut rec, &stop, |s, r| {
+        if panic_at == Some(s.step) {
+            panic!("{PANIC_AT}: a panic on request after step {}", s.step);
+        }
         if signal_seen.load(Ordering::SeqCst) != 0 || last_step.is_some_and(|n| s.step >= n) {
             stop_flag.store(true, Ordering::SeqCst);
         }
@@ -350,6 +354,19 @@ fn run_case<const D: usize>(
         ))),
         Err(e) => Err(e.into()),
     }
+}
+
+/// For the tests of failure under MPI: `MPS_TEST_PANIC_AT=RANK:STEP` makes that rank panic
+/// after that step, as a bug would, so that a test sees the job end instead of hang.
+const PANIC_AT: &str = "MPS_TEST_PANIC_AT";
+
+/// The step after which this rank is to panic, from [`PANIC_AT`].
+fn panic_at(rank: usize) -> Option<u64> {
+    let v = std::env::var(PANIC_AT).ok()?;
+    let (r, s) = v.split_once(':')?;
+    (r.trim().parse::<usize>().ok()? == rank)
+        .then(|| s.trim().parse().ok())
+        .flatten()
 }
 
 /// A number of seconds between checkpoints: finite and > 0 (0, a negative or NaN interval
