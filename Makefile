@@ -40,7 +40,7 @@ demo: deps
 
 # The `ci` profile (Cargo.toml): optimised, with debug assertions and overflow checks.
 test: deps venv
-	MPS_PYTHON=$(CURDIR)/$(VENV)/bin/python $(CARGO) test --profile ci --workspace
+	MPS_REQUIRE_TOOLS=1 MPS_PYTHON=$(CURDIR)/$(VENV)/bin/python $(CARGO) test --profile ci --workspace
 
 venv: $(VENV_STAMP)
 

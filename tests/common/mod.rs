@@ -107,10 +107,13 @@ pub fn csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
-/// Whether the tests run in CI: the environment variable `CI` is set (and not empty or
-/// `false`), as CI sets it.
+/// Whether the tests run strictly, as in CI: `make test` sets `MPS_REQUIRE_TOOLS=1` (so CI,
+/// which runs `make test`, is strict whatever its own environment says), and a set `CI` (not
+/// empty, `0` or `false`) counts too.
 pub fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false" && v != "0")
+    let set =
+        |name: &str| std::env::var(name).is_ok_and(|v| !v.is_empty() && v != "false" && v != "0");
+    set("MPS_REQUIRE_TOOLS") || set("CI")
 }
 
 /// Called where a test finds a tool it needs missing (`MPS_PYTHON`, `povray`, `mpirun`):
