@@ -512,7 +512,7 @@ impl<const D: usize> Simulation<D> {
             let w = lists.weights.of(&m.laplacian, &s.position, &lists.short);
             pressure::assemble(p, s, &lists.short, w, m, x)
         });
-        (s.unknowns, s.guarded) = (ppe.matrix.global_rows, ppe.guarded);
+        (s.unknowns, s.guarded) = (ppe.unknowns, ppe.guarded);
         let solved = pressure::solve(ppe, &p.pressure, solver, m.numerics.ppe.clamp_negative);
         let (pressure, solve) = self.agreed(solved)?;
         let timers = &mut self.timers;

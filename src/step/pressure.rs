@@ -11,7 +11,14 @@
 //! surface), the matrix is symmetric (w_ij = w_ji) and, once every cluster touches a Dirichlet
 //! particle, positive definite: CG with ICC or BoomerAMG applies. A free-surface neighbour
 //! (p_j = 0) adds a_ij to the diagonal only; dummy particles carry no pressure and do not take
-//! part. γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
+//! part.
+//!
+//! Every fluid and wall particle has a row, so that the matrix keeps its size from step to step
+//! while the free surface changes (a solver may then keep its preconditioner, see
+//! [`PressureSolver`]): a particle on the free surface gets the row d p_i = 0, with d the
+//! diagonal of a full interior row, and no other row refers to it (its value is eliminated
+//! into the diagonals above), so the matrix stays symmetric positive definite and the other
+//! rows are those of the system without it. γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
 //! (2001); both are off (1 and 0) in the paper's case.
 //!
 //! Under MPI each rank assembles the rows of its owned unknowns, numbered after those of the
@@ -39,10 +46,15 @@ pub struct Ppe {
     pub rhs: Vec<f64>,
     /// The (local) particle of each row.
     pub particle: Vec<u32>,
-    /// Every particle's unknown (global row), −1 for none: owned, then halo.
+    /// Per row, whether it is a Dirichlet row (p = 0: the free surface, or a cluster guarded).
+    pub dirichlet: Vec<bool>,
+    /// Every particle's unknown (global row), −1 for none (no pressure, or Dirichlet): owned,
+    /// then halo.
     pub unknown: Vec<Index>,
     /// Particles set to p = 0 by the cluster guard this step.
     pub guarded: usize,
+    /// The unknowns (rows that are not Dirichlet rows), over every rank.
+    pub unknowns: usize,
 }
 
 /// Assembles the PPE of the particles `p` at the temporary positions r* of `s`, from its n* and
@@ -97,18 +109,21 @@ fn assemble_once<const D: usize>(
 ) -> (Ppe, Vec<bool>) {
     let (kind, dt) = (&p.kind, s.dt);
     let n_all = s.position.len();
-    // Unknown numbering: owned particles with a pressure, off the surface, in index order,
-    // after the ranks before this one; the halo's numbers come from their owners.
-    let mut particle = Vec::new();
-    for i in 0..p.n_owned {
-        if kind[i].has_pressure() && !surface[i] {
-            particle.push(i as u32);
-        }
-    }
+    // Row numbering: owned particles with a pressure, in index order, after the ranks before
+    // this one. The unknowns are those off the surface; the halo's numbers come from their
+    // owners.
+    let particle: Vec<u32> = (0..p.n_owned)
+        .filter(|&i| kind[i].has_pressure())
+        .map(|i| i as u32)
+        .collect();
+    let dirichlet: Vec<bool> = particle.iter().map(|&i| surface[i as usize]).collect();
     let (first_row, global_rows) = x.offset(particle.len());
+    let unknowns = x.sum(dirichlet.iter().filter(|&&d| !d).count() as u64) as usize;
     let mut unknown = vec![-1 as Index; n_all];
     for (k, &i) in particle.iter().enumerate() {
-        unknown[i as usize] = (first_row + k) as Index;
+        if !dirichlet[k] {
+            unknown[i as usize] = (first_row + k) as Index;
+        }
     }
     x.refresh_indices(&mut unknown);
     let k = &m.laplacian;
@@ -116,6 +131,9 @@ fn assemble_once<const D: usize>(
     let rho_dt2 = m.density / (dt * dt);
     let diag_extra = rho_dt2 * m.numerics.ppe.compressibility;
     let n0 = m.number_density.n0;
+    // The diagonal of a full interior row (Σ_j a_ij = coef · n0 of the Laplacian's kernel):
+    // Dirichlet rows of the same scale as the others.
+    let dirichlet_diag = coef * k.n0;
 
     // Two passes over the pairs, so that the matrix is written in place, in parallel, with no
     // second copy: the row lengths (one diagonal entry and one per neighbouring unknown), then
@@ -129,7 +147,11 @@ fn assemble_once<const D: usize>(
     };
     let lengths: Vec<Index> = particle
         .par_iter()
-        .map(|&i| 1 + pairs(i as usize).filter(|&(j, _)| unknown[j] >= 0).count() as Index)
+        .zip(&dirichlet)
+        .map(|(&i, &d)| match d {
+            true => 1,
+            false => 1 + pairs(i as usize).filter(|&(j, _)| unknown[j] >= 0).count() as Index,
+        })
         .collect();
     let mut row_ptr = Vec::with_capacity(particle.len() + 1);
     row_ptr.push(0 as Index);
@@ -143,34 +165,43 @@ fn assemble_once<const D: usize>(
     let mut col = vec![0 as Index; nnz];
     let mut val = vec![0.0; nnz];
     let mut rhs = vec![0.0; particle.len()];
-    let mut anchored = vec![false; particle.len()];
+    // Dirichlet rows are anchored: they are no part of a cluster.
+    let mut anchored = dirichlet.clone();
 
     // The arrays cut into the blocks of rows of one task each.
     let mut tasks = Vec::with_capacity(particle.len().div_ceil(ROWS_PER_TASK));
     {
         let (mut col, mut val) = (&mut col[..], &mut val[..]);
-        let mut rows = particle.chunks(ROWS_PER_TASK);
+        let mut rows = particle
+            .chunks(ROWS_PER_TASK)
+            .zip(dirichlet.chunks(ROWS_PER_TASK));
         let mut outs = rhs
             .chunks_mut(ROWS_PER_TASK)
             .zip(anchored.chunks_mut(ROWS_PER_TASK));
         let mut first = 0;
         while let (Some(rows), Some((b, a))) = (rows.next(), outs.next()) {
-            let last = first + rows.len();
+            let last = first + rows.0.len();
             let size = (row_ptr[last] - row_ptr[first]) as usize;
             let (c, rest_c) = std::mem::take(&mut col).split_at_mut(size);
             let (v, rest_v) = std::mem::take(&mut val).split_at_mut(size);
             (col, val) = (rest_c, rest_v);
-            tasks.push((rows, c, v, b, a));
+            tasks.push((rows, first, c, v, b, a));
             first = last;
         }
     }
     tasks
         .into_par_iter()
-        .for_each(|(rows, col, val, rhs, anchored)| {
+        .for_each(|((rows, dirichlet), start, col, val, rhs, anchored)| {
             let mut row: Vec<(Index, f64)> = Vec::with_capacity(64);
             let mut at = 0;
-            for (k, &i) in rows.iter().enumerate() {
+            for (k, (&i, &d)) in rows.iter().zip(dirichlet).enumerate() {
                 let i = i as usize;
+                if d {
+                    // d p_i = 0 (rhs and the anchoring flag are set already).
+                    (col[at], val[at]) = ((first_row + start + k) as Index, dirichlet_diag);
+                    at += 1;
+                    continue;
+                }
                 row.clear();
                 let mut diag = diag_extra;
                 let mut touches_dirichlet = false;
@@ -213,8 +244,10 @@ fn assemble_once<const D: usize>(
             matrix,
             rhs,
             particle,
+            dirichlet,
             unknown,
             guarded: 0,
+            unknowns,
         },
         anchored,
     )
@@ -308,7 +341,19 @@ pub fn solve(
     solver: &mut dyn PressureSolver,
     clamp_negative: bool,
 ) -> Result<(Vec<f64>, SolveStats), StepErrorKind> {
-    let mut x: Vec<f64> = ppe.particle.iter().map(|&i| previous[i as usize]).collect();
+    if ppe.unknowns == 0 {
+        // Every particle is on the free surface (a splash, say): nothing to solve.
+        let stats = SolveStats {
+            converged: true,
+            reason: "EMPTY".into(),
+            ..SolveStats::default()
+        };
+        return Ok((vec![0.0; previous.len()], stats));
+    }
+    // Dirichlet rows start at their solution, 0, so that they stay there.
+    let mut x: Vec<f64> = (ppe.particle.iter().zip(&ppe.dirichlet))
+        .map(|(&i, &d)| if d { 0.0 } else { previous[i as usize] })
+        .collect();
     let stats = solver
         .solve_owned(std::mem::take(&mut ppe.matrix), &ppe.rhs, &mut x)
         .map_err(StepErrorKind::Solver)?;
@@ -320,8 +365,14 @@ pub fn solve(
         });
     }
     let mut p = vec![0.0; previous.len()];
-    for (&i, &v) in ppe.particle.iter().zip(&x) {
-        p[i as usize] = if clamp_negative { v.max(0.0) } else { v };
+    for ((&i, &v), &d) in ppe.particle.iter().zip(&x).zip(&ppe.dirichlet) {
+        p[i as usize] = if d {
+            0.0
+        } else if clamp_negative {
+            v.max(0.0)
+        } else {
+            v
+        };
     }
     Ok((p, stats))
 }
