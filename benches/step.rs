@@ -1,14 +1,18 @@
-//! Speed of the time step: particle-steps per second and the share of each phase, for the
-//! paper's case, a 2D dam break of over 100,000 particles and a 3D one of over 200,000, with
-//! the PETSc options of `MPS_BENCH_PETSC` (default: CG with ICC).
+//! Speed of the time step: particle-steps per second, ms per step, KSP iterations, preconditioner
+//! set-ups per 100 steps, the share of each phase and the peak memory per particle, for the
+//! paper's case, a 2D dam break of over 100,000 particles and a 3D one of over 300,000.
 //!
-//! `cargo bench --bench step` runs every case with ICC and then with BoomerAMG (each solver in
-//! its own process: PETSc is initialised once per process), then the scaling benchmark: the
-//! 2D and 3D cases under `mpirun -n 1` and `-n 2`, both with CG and BoomerAMG and one thread
-//! per rank (`RAYON_NUM_THREADS=1`, `OMP_NUM_THREADS=1` for hypre), printing each stage's time on each rank, communication
-//! included, and the speedup. Environment: `MPS_BENCH_CASES=paper,2d,3d` picks cases,
-//! `MPS_BENCH_STEPS` the steps per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or
-//! runs only them, `MPS_BENCH_RANKS=1,2` their rank counts.
+//! `cargo bench --bench step` runs every case with CG and ICC, with CG and BoomerAMG, and with
+//! BoomerAMG kept for up to 10 steps (`-mps_pc_reuse_steps 10`), each solver in its own process
+//! (PETSc is initialised once per process); then the size sweep (the paper's 2D geometry at
+//! about 2.5e3, 1e4, 1e5 and 1e6 particles, printed as a table of the cost per particle-step);
+//! then the scaling benchmark: the 2D and 3D cases under `mpirun -n 1` and `-n 2`, with CG and
+//! BoomerAMG and one thread per rank (`RAYON_NUM_THREADS=1`, `OMP_NUM_THREADS=1` for hypre),
+//! printing each stage's time on each rank, communication included.
+//!
+//! Environment: `MPS_BENCH_CASES=paper,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
+//! per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
+//! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_PETSC` runs one solver only.
 
 use mps::case::Case;
 use mps::domain::Decomposition;
@@ -44,7 +48,14 @@ fn rss_bytes() -> f64 {
         .map_or(0.0, |k| k * 1024.0)
 }
 
-fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
+/// Runs `steps` steps of `case` after a warm-up and prints the figures; returns the particles
+/// and the wall seconds per step (on rank 0; `None` on the others).
+fn bench<const D: usize>(
+    petsc: &Petsc,
+    name: &str,
+    case: &Case,
+    steps: usize,
+) -> Option<(usize, f64)> {
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
         // The slabs along x, the tank's longest axis.
         Box::new(Decomposition::new(0, Model::<D>::new(case).search_radius))
@@ -62,14 +73,12 @@ fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
     }
     sim.timers = Timers::default();
     let t = Instant::now();
-    let mut its = 0;
+    let (mut its, mut setups) = (0, 0);
     for _ in 0..steps {
         let dt = sim.stable_dt();
-        its += sim
-            .step(&mut solver, dt)
-            .expect("a stable run")
-            .solve
-            .iterations;
+        let solve = sim.step(&mut solver, dt).expect("a stable run").solve;
+        its += solve.iterations;
+        setups += solve.setups;
     }
     let wall = t.elapsed().as_secs_f64();
     let owned = sim.particles.n_owned as u64;
@@ -89,13 +98,14 @@ fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
         .collect();
     let all = sim.exchange().gather_f64(&mine);
     if rank != 0 {
-        return;
+        return None;
     }
     println!(
-        "{name}: {D}D, {n} particles ({fluid} fluid), {ranks} rank(s), {steps} steps, {ksp}+{pc}: {:.3e} particle-steps/s, {:.2} ms/step, mean KSP iterations {:.1}, peak RSS {:.0} bytes/particle (rank 0)",
+        "{name}: {D}D, {n} particles ({fluid} fluid), {ranks} rank(s), {steps} steps, {ksp}+{pc}: {:.3e} particle-steps/s, {:.2} ms/step, mean KSP iterations {:.1}, PC set-ups per 100 steps {:.0}, peak RSS {:.0} bytes/particle (rank 0)",
         rate,
         1e3 * wall / steps as f64,
         its as f64 / steps as f64,
+        100.0 * setups as f64 / steps as f64,
         rss_bytes() / owned.max(1) as f64
     );
     let names: Vec<&str> = sim.timers.entries().map(|(k, _)| k).collect();
@@ -119,6 +129,41 @@ fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
             shares.join(", ")
         );
     }
+    Some((n, wall / steps as f64))
+}
+
+/// The cost per particle-step of the paper's 2D case from about 2.5e3 to 1e6 particles (finer
+/// spacings of the same geometry), with the solver of `MPS_BENCH_PETSC`, as a table.
+fn sweep(petsc: &Petsc) {
+    // (l0, steps), l0 = 0.012/k so that the tank is whole spacings; fewer steps where a step
+    // is long.
+    let sizes = [(0.012, 400), (0.004, 150), (0.0015, 30), (0.00048, 5)];
+    let mut rows = Vec::new();
+    for (l0, steps) in sizes {
+        let name = format!("sweep l0 = {l0}");
+        if let Some(r) = bench::<2>(petsc, &name, &dam_break(l0, 2), steps) {
+            rows.push(r);
+        }
+    }
+    let Some(best) = rows.iter().map(|&(n, s)| s / n as f64).reduce(f64::min) else {
+        return;
+    };
+    println!(
+        "size sweep (2D, {}):",
+        std::env::var("MPS_BENCH_PETSC").unwrap_or_default()
+    );
+    println!("| particles | ms/step | particle-steps/s | µs per particle-step | vs best |");
+    println!("| ---: | ---: | ---: | ---: | ---: |");
+    for (n, s) in rows {
+        let per = s / n as f64;
+        println!(
+            "| {n} | {:.2} | {:.3e} | {:.3} | {:.2} |",
+            1e3 * s,
+            1.0 / per,
+            1e6 * per,
+            per / best
+        );
+    }
 }
 
 /// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
@@ -126,7 +171,10 @@ fn bench<const D: usize>(petsc: &Petsc, name: &str, case: &Case, steps: usize) {
 fn scaling() {
     let ranks = std::env::var("MPS_BENCH_RANKS").unwrap_or_else(|_| "1,2".into());
     let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "2d,3d".into());
-    let cases: Vec<&str> = cases.split(',').filter(|c| *c != "paper").collect();
+    let cases: Vec<&str> = cases
+        .split(',')
+        .filter(|c| *c != "paper" && *c != "sweep")
+        .collect();
     for case in cases {
         for n in ranks.split(',') {
             let status = std::process::Command::new("mpirun")
@@ -151,10 +199,31 @@ fn main() {
     let options = std::env::var("MPS_BENCH_PETSC").ok();
     let Some(options) = options else {
         let mode = std::env::var("MPS_BENCH_SCALING").unwrap_or_default();
+        let wanted =
+            std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "paper,2d,3d,sweep".into());
+        let cases: Vec<&str> = wanted.split(',').filter(|c| *c != "sweep").collect();
+        let cases = cases.join(",");
         if mode != "only" {
-            for opts in ["-ksp_type cg -pc_type icc", "-ksp_type cg -pc_type hypre"] {
+            let mut runs = Vec::new();
+            if !cases.is_empty() {
+                runs.push(("-ksp_type cg -pc_type icc", cases.as_str()));
+                runs.push(("-ksp_type cg -pc_type hypre", cases.as_str()));
+                // The large-case configuration: a preconditioner serves up to 10 steps.
+                runs.push((
+                    "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
+                    cases.as_str(),
+                ));
+            }
+            if wanted.split(',').any(|c| c == "sweep") {
+                runs.push((
+                    "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
+                    "sweep",
+                ));
+            }
+            for (opts, cases) in runs {
                 let status = std::process::Command::new(std::env::current_exe().unwrap())
                     .env("MPS_BENCH_PETSC", opts)
+                    .env("MPS_BENCH_CASES", cases)
                     .status()
                     .unwrap();
                 assert!(status.success());
@@ -176,10 +245,16 @@ fn main() {
         .unwrap_or(100);
     for c in cases.split(',') {
         match c {
-            "paper" => bench::<2>(&petsc, "paper", &dam_break(0.012, 2), steps * 5),
-            "2d" => bench::<2>(&petsc, "2d-large", &dam_break(0.0015, 2), steps),
-            "3d" => bench::<3>(&petsc, "3d-large", &dam_break(0.006, 3), steps / 4),
-            other => panic!("unknown case {other}: paper, 2d or 3d"),
+            "paper" => drop(bench::<2>(&petsc, "paper", &dam_break(0.012, 2), steps * 5)),
+            "2d" => drop(bench::<2>(&petsc, "2d-large", &dam_break(0.0015, 2), steps)),
+            "3d" => drop(bench::<3>(
+                &petsc,
+                "3d-large",
+                &dam_break(0.006, 3),
+                steps / 4,
+            )),
+            "sweep" => sweep(&petsc),
+            other => panic!("unknown case {other}: paper, 2d, 3d or sweep"),
         }
     }
 }

@@ -298,6 +298,9 @@ fn run_case<const D: usize>(
     record.simulated_time = sim.time;
     record.steps = sim.step;
     record.wall_seconds += sim.timers.total();
+    if let Ok(s) = &result {
+        record.pc_setups += s.pc_setups as u64;
+    }
     // Summed over the segments of a resumed run, like the wall time.
     for (k, v) in sim.timers.entries() {
         *record.phase_seconds.entry(k.to_string()).or_insert(0.0) += v;
@@ -327,14 +330,15 @@ fn run_case<const D: usize>(
         Ok(s) => {
             if root && !args.quiet {
                 let mut out = format!(
-                    "{}: {} steps to t = {:.4} s in {:.1} s ({:.3e} particle-steps/s); KSP iterations mean {:.1}, max {}\n",
+                    "{}: {} steps to t = {:.4} s in {:.1} s ({:.3e} particle-steps/s); KSP iterations mean {:.1}, max {}; preconditioners built {}\n",
                     dir.display(),
                     s.steps,
                     s.time,
                     s.wall_seconds,
                     (n_particles as f64 * s.steps as f64) / s.wall_seconds.max(1e-9),
                     s.mean_iterations,
-                    s.max_iterations
+                    s.max_iterations,
+                    s.pc_setups
                 );
                 for (name, secs) in s.timers.entries() {
                     out += &format!("  {name:<18} {secs:9.3} s\n");

@@ -50,6 +50,10 @@ pub struct RunRecord {
     pub wall_seconds: f64,
     /// Wall-clock time per phase (e.g. "neighbours", "pressure_solve", "output"), in seconds.
     pub phase_seconds: BTreeMap<String, f64>,
+    /// Preconditioners built by the pressure solver (in total, across resumes): one per step
+    /// unless it keeps them (`-mps_pc_reuse_steps`).
+    #[serde(default)]
+    pub pc_setups: u64,
     /// PETSc options in force (command line and case), in order, e.g. `["-ksp_type", "cg"]`.
     pub petsc_options: Vec<String>,
     /// Start times (RFC 3339) of earlier segments of this run, when it was resumed.
@@ -75,6 +79,7 @@ impl RunRecord {
             steps: 0,
             wall_seconds: 0.0,
             phase_seconds: BTreeMap::new(),
+            pc_setups: 0,
             petsc_options,
             resumed_from: Vec::new(),
             case,

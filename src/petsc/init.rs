@@ -237,6 +237,48 @@ impl Petsc {
         Ok(set == ffi::PetscBool::PETSC_TRUE)
     }
 
+    /// Whether `b` holds on every rank (a logical and over `PETSC_COMM_WORLD`). Collective.
+    pub fn all(&self, b: bool) -> Result<bool, PetscError> {
+        if self.size() == 1 {
+            return Ok(b);
+        }
+        use mpi::traits::CommunicatorCollectives;
+        // PETSc has initialised MPI: the world communicator is PETSc's (see `crate::domain`).
+        let world = mpi::topology::SimpleCommunicator::world();
+        let (x, mut y) = (u8::from(b), 0u8);
+        world.all_reduce_into(&x, &mut y, mpi::collective::SystemOperation::min());
+        Ok(y == 1)
+    }
+
+    /// The value of option `name` as given (`Some("")` for a flag without value), if given.
+    /// Marks it as used.
+    pub fn get_string(&self, name: &str) -> Result<Option<String>, PetscError> {
+        let name = option_name(name)?;
+        let mut buf = vec![0 as c_char; 4096];
+        let mut set = ffi::PetscBool::PETSC_FALSE;
+        // SAFETY: NULL selects the default database and no prefix; PETSc writes at most
+        // `buf.len()` bytes, NUL-terminated, into `buf`.
+        check(unsafe {
+            ffi::PetscOptionsGetString(
+                std::ptr::null_mut(),
+                std::ptr::null(),
+                name.as_ptr(),
+                buf.as_mut_ptr(),
+                buf.len(),
+                &mut set,
+            )
+        })?;
+        if set != ffi::PetscBool::PETSC_TRUE {
+            return Ok(None);
+        }
+        let bytes: Vec<u8> = buf
+            .iter()
+            .take_while(|&&c| c != 0)
+            .map(|&c| c as u8)
+            .collect();
+        Ok(Some(String::from_utf8_lossy(&bytes).into_owned()))
+    }
+
     /// Sets option `name` to `value` unless the user gave it (on the command line, in
     /// `PETSC_OPTIONS` or an options file). Returns whether the default was applied.
     ///

@@ -58,6 +58,13 @@ pub struct Ksp<'p> {
     /// ([`Matrix::from_csr_owned`]): kept until the operator is replaced, reset or destroyed.
     /// Dropped after `raw` (fields drop after `Drop::drop`).
     storage: Option<std::rc::Rc<super::mat::InPlaceArrays>>,
+    /// The arrays of the operator the preconditioner was built from: a reused preconditioner
+    /// (GAMG's finest level, block Jacobi's block) may still read that matrix.
+    pc_storage: Option<std::rc::Rc<super::mat::InPlaceArrays>>,
+    /// The operator's rows (local, global), once set.
+    operator_rows: Option<(usize, usize)>,
+    /// Whether the next set-up keeps the preconditioner ([`Ksp::set_reuse_preconditioner`]).
+    reuse: bool,
     _petsc: PhantomData<&'p Petsc>,
     _not_send: PhantomData<*const ()>,
 }
@@ -72,6 +79,9 @@ impl<'p> Ksp<'p> {
         let ksp = Ksp {
             raw,
             storage: None,
+            pc_storage: None,
+            operator_rows: None,
+            reuse: false,
             _petsc: PhantomData,
             _not_send: PhantomData,
         };
@@ -137,12 +147,37 @@ impl<'p> Ksp<'p> {
         // held, whose arrays `storage` may then free).
         check(unsafe { ffi::KSPSetOperators(self.raw, a.raw, a.raw) })?;
         self.storage = a.storage.clone();
+        self.operator_rows = Some((a.local_rows(), a.global_rows()));
+        Ok(())
+    }
+
+    /// The rows (local, global) of the operator last set, if any: a new operator must have
+    /// the same to be set on this KSP once it has been set up.
+    pub fn operator_rows(&self) -> Option<(usize, usize)> {
+        self.operator_rows
+    }
+
+    /// With `reuse`, the next set-ups and solves keep the preconditioner built before, even
+    /// though the operator has changed (`KSPSetReusePreconditioner`); without it, the next
+    /// set-up rebuilds it from the operator.
+    pub fn set_reuse_preconditioner(&mut self, reuse: bool) -> Result<(), PetscError> {
+        let flag = if reuse {
+            ffi::PetscBool::PETSC_TRUE
+        } else {
+            ffi::PetscBool::PETSC_FALSE
+        };
+        // SAFETY: valid KSP.
+        check(unsafe { ffi::KSPSetReusePreconditioner(self.raw, flag) })?;
+        self.reuse = reuse;
         Ok(())
     }
 
     /// Builds the preconditioner now (otherwise the first `solve` does), so its cost can be
     /// timed apart from the iterations. Collective.
     pub fn setup(&mut self) -> Result<(), PetscError> {
+        if !self.reuse {
+            self.pc_storage = self.storage.clone();
+        }
         // SAFETY: valid KSP.
         check(unsafe { ffi::KSPSetUp(self.raw) })
     }
@@ -165,6 +200,10 @@ impl<'p> Ksp<'p> {
         let mut reason = ffi::KSPConvergedReason(0);
         let mut name: *const std::ffi::c_char = std::ptr::null();
         let mut rnorm = 0.0;
+        if !self.reuse {
+            // The solve builds the preconditioner if `setup` did not.
+            self.pc_storage = self.storage.clone();
+        }
         // SAFETY: valid objects and out-pointers; the reason string is static.
         unsafe {
             check(ffi::KSPSetInitialGuessNonzero(self.raw, flag))?;

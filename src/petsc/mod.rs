@@ -109,6 +109,7 @@ pub use error::PetscError;
 pub use init::Petsc;
 pub use ksp::{pc_type_available, ConvergedReason, Ksp, SolveInfo};
 pub use mat::{FactorKind, Matrix};
+pub use pressure_solver::PcReuse;
 pub use vector::Vector;
 
 /// PETSc's build configuration (petscconf.h defines, configure line, where it was found).

@@ -2,8 +2,28 @@
 //!
 //! Each step builds a new PETSc matrix from the step's CSR (its sparsity changes every step; on
 //! one rank PETSc works on the CSR arrays in place, see [`Matrix::from_csr_owned`]) and hands it
-//! to a KSP made from the options database (afresh each step: see `solve_owned`), so the Krylov
-//! method, the preconditioner and their tolerances are whatever the user's PETSc options say.
+//! to a KSP made from the options database, so the Krylov method, the preconditioner and their
+//! tolerances are whatever the user's PETSc options say.
+//!
+//! The KSP lives from step to step while the matrix keeps its size (the PPE has a row for every
+//! fluid and wall particle, so it does until particles spill or, under MPI, migrate), and so
+//! does its preconditioner: rebuilding an AMG hierarchy or an incomplete factor every step costs
+//! more than the few iterations a slightly older one adds, since particles move a fraction of
+//! a spacing per step. The preconditioner is rebuilt
+//!
+//! * after [`PcReuse::max_age`] solves (`-mps_pc_reuse_steps`, 0: every step),
+//! * when a solve took more than [`PcReuse::growth`] times the iterations of the first solve
+//!   with it, plus 2 (`-mps_pc_reuse_growth`),
+//! * and at once, retrying the solve, when a solve with an older one does not converge.
+//!
+//! The solution meets the same tolerance whichever preconditioner was used, but its last digits
+//! depend on it. So the default is a new preconditioner every step (`-mps_pc_reuse_steps 1`),
+//! which keeps every run reproducible bit for bit, also across a stop and a resume; large runs
+//! gain from `-mps_pc_reuse_steps 10` (see docs/performance.md). With reuse, periodic
+//! checkpoints wait for a step after which the preconditioner is rebuilt anyway
+//! ([`PressureSolver::fresh_next`]), so they change nothing and resume exactly; a run resumed
+//! from its final checkpoint (its end, an interruption) starts with a new preconditioner and
+//! continues within the solver's tolerance of an unbroken run, not bit for bit.
 
 use crate::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
 use crate::step::solver::{PressureError, PressureSolver, SolveStats};
@@ -15,6 +35,75 @@ pub struct PetscPressureSolver<'p> {
     petsc: &'p Petsc,
     /// The KSP of the last solve (made in `new`, so that [`Self::types`] can be asked first).
     ksp: Ksp<'p>,
+    reuse: PcReuse,
+    /// Solves since the preconditioner was built (none yet: `None`).
+    age: Option<usize>,
+    /// Iterations of the first solve with the current preconditioner.
+    fresh_iterations: usize,
+    /// Iterations of the last solve.
+    last_iterations: usize,
+}
+
+/// When a preconditioner is rebuilt (see the module's doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PcReuse {
+    /// Solves a preconditioner serves at most (`-mps_pc_reuse_steps`); 0 or 1: a new one each.
+    pub max_age: usize,
+    /// Iteration growth that asks for a new one (`-mps_pc_reuse_growth`).
+    pub growth: f64,
+}
+
+impl Default for PcReuse {
+    fn default() -> Self {
+        PcReuse {
+            max_age: 1,
+            growth: 1.5,
+        }
+    }
+}
+
+impl PcReuse {
+    /// The policy of the options database: `-mps_pc_reuse_steps N` (≥ 0) and
+    /// `-mps_pc_reuse_growth G` (≥ 1), each defaulting to [`PcReuse::default`]'s.
+    pub fn from_options(petsc: &Petsc) -> Result<Self, PetscError> {
+        let mut r = PcReuse::default();
+        if let Some(v) = petsc.get_string("-mps_pc_reuse_steps")? {
+            r.max_age = v.trim().parse().map_err(|_| PetscError::BadOption {
+                option: "mps_pc_reuse_steps",
+                value: v,
+                allowed: "the solves a preconditioner serves: an integer, at least 0",
+            })?;
+        }
+        if let Some(v) = petsc.get_string("-mps_pc_reuse_growth")? {
+            match v.trim().parse::<f64>() {
+                Ok(g) if g >= 1.0 && g.is_finite() => r.growth = g,
+                _ => {
+                    return Err(PetscError::BadOption {
+                        option: "mps_pc_reuse_growth",
+                        value: v,
+                        allowed: "the iteration growth that rebuilds the preconditioner: a \
+                                  finite number, at least 1",
+                    })
+                }
+            }
+        }
+        Ok(r)
+    }
+
+    /// Whether a preconditioner `age` solves old, whose first solve took `fresh` iterations
+    /// and the last `last`, is to be rebuilt.
+    ///
+    /// ```
+    /// use mps::petsc::PcReuse;
+    /// let r = PcReuse { max_age: 10, growth: 1.5 };
+    /// assert!(!r.rebuild(3, 6, 11)); // 11 ≤ 1.5 · 6 + 2
+    /// assert!(r.rebuild(3, 6, 12));
+    /// assert!(r.rebuild(10, 6, 6)); // served its 10 solves
+    /// assert!(PcReuse { max_age: 1, growth: 1.5 }.rebuild(1, 6, 6));
+    /// ```
+    pub fn rebuild(&self, age: usize, fresh: usize, last: usize) -> bool {
+        age >= self.max_age.max(1) || last as f64 > self.growth * fresh as f64 + 2.0
+    }
 }
 
 impl From<PetscError> for PressureError {
@@ -76,7 +165,16 @@ impl<'p> PetscPressureSolver<'p> {
         Ok(PetscPressureSolver {
             petsc,
             ksp: Ksp::new(petsc)?,
+            reuse: PcReuse::from_options(petsc)?,
+            age: None,
+            fresh_iterations: 0,
+            last_iterations: 0,
         })
+    }
+
+    /// Sets the reuse policy (instead of the options database's).
+    pub fn set_reuse(&mut self, reuse: PcReuse) {
+        self.reuse = reuse;
     }
 
     /// The KSP and PC types in use, e.g. (`cg`, `icc`).
@@ -95,6 +193,13 @@ impl PressureSolver for PetscPressureSolver<'_> {
         self.solve_owned(a.clone(), b, x)
     }
 
+    fn fresh_next(&self) -> bool {
+        self.age.map_or(true, |age| {
+            self.reuse
+                .rebuild(age, self.fresh_iterations, self.last_iterations)
+        })
+    }
+
     fn solve_owned(
         &mut self,
         a: CsrMatrix,
@@ -109,24 +214,59 @@ impl PressureSolver for PetscPressureSolver<'_> {
                 ..SolveStats::default()
             });
         }
+        let (mut setup_seconds, mut solve_seconds) = (0.0, 0.0);
         let t = Instant::now();
         let rows = a.global_rows;
+        let local_rows = a.n_rows();
         let mut m = Matrix::from_csr_owned(self.petsc, a)?;
         // The PPE matrix is symmetric by construction: telling PETSc lets ICC and CG rely on it.
         m.set_symmetric(true)?;
-        // Each step's matrix is new, with its own sparsity (and often size). A KSP keeps its
-        // sizes until reset, and preconditioners with inner solvers keep more: GAMG's coarse
-        // solvers keep their sizes even through KSPReset and fail on the next step ("Cannot
-        // change local size of Amat after use"). So the KSP is made afresh from the options
-        // each step; its preconditioner would be rebuilt from nothing anyway.
-        self.ksp = Ksp::new(self.petsc)?;
-        self.ksp.set_operators(&m)?;
         let bv = Vector::from_slice(self.petsc, b, rows)?;
         let mut xv = Vector::from_slice(self.petsc, x, rows)?;
-        self.ksp.setup()?;
-        let setup_seconds = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let info = self.ksp.solve(&bv, &mut xv, true)?;
+        setup_seconds += t.elapsed().as_secs_f64();
+        // A KSP keeps its sizes once set up, and preconditioners with inner solvers keep more
+        // (GAMG's coarse solvers fail on a new size even after KSPReset: "Cannot change local
+        // size of Amat after use"). So a matrix of another size gets a KSP made afresh.
+        // Whether every rank can keep its preconditioner is agreed, since PETSc's set-up is
+        // collective.
+        let same_size = self.ksp.operator_rows() == Some((local_rows, rows));
+        let keep = self.age.is_some_and(|age| {
+            !self
+                .reuse
+                .rebuild(age, self.fresh_iterations, self.last_iterations)
+        });
+        let keep = self.petsc.all(same_size && keep)?;
+        if !self.petsc.all(same_size)? {
+            self.ksp = Ksp::new(self.petsc)?;
+        }
+        let mut setups = 0;
+        let info = loop {
+            let t = Instant::now();
+            let reused = keep && setups == 0;
+            self.ksp.set_reuse_preconditioner(reused)?;
+            self.ksp.set_operators(&m)?;
+            self.ksp.setup()?;
+            setup_seconds += t.elapsed().as_secs_f64();
+            if !reused {
+                setups += 1;
+            }
+            let t = Instant::now();
+            let info = self.ksp.solve(&bv, &mut xv, true)?;
+            solve_seconds += t.elapsed().as_secs_f64();
+            if reused && !info.reason.converged() {
+                // An older preconditioner may be what failed: retry once with a new one, from
+                // the same start.
+                xv = Vector::from_slice(self.petsc, x, rows)?;
+                continue;
+            }
+            break info;
+        };
+        if setups > 0 {
+            self.age = Some(0);
+            self.fresh_iterations = info.iterations;
+        }
+        self.age = self.age.map(|a| a + 1);
+        self.last_iterations = info.iterations;
         xv.copy_to(x)?;
         Ok(SolveStats {
             iterations: info.iterations,
@@ -134,7 +274,8 @@ impl PressureSolver for PetscPressureSolver<'_> {
             reason: info.reason.name,
             residual: info.residual_norm,
             setup_seconds,
-            solve_seconds: t.elapsed().as_secs_f64(),
+            solve_seconds,
+            setups,
         })
     }
 }

@@ -182,6 +182,8 @@ pub struct RunSummary {
     pub mean_iterations: f64,
     /// Largest KSP iteration count of a step.
     pub max_iterations: usize,
+    /// Preconditioners built (one per step unless the solver keeps them).
+    pub pc_setups: usize,
     /// Whether the run stopped on a request (Ctrl-C, SIGTERM) before its end time.
     pub interrupted: bool,
 }
@@ -649,7 +651,8 @@ pub fn run_to<const D: usize>(
         let written = rec.frame_if_due(sim).and_then(|()| {
             // A stop request is met at once by the final checkpoint below. The wall clocks of
             // the ranks differ: they write when any of them finds a checkpoint due.
-            let due = !stop.load(Ordering::SeqCst) && rec.checkpoint_due(sim.time);
+            let due =
+                !stop.load(Ordering::SeqCst) && rec.checkpoint_due(sim.time) && solver.fresh_next();
             if unshortened.is_none() && sim.exchange().any(due) {
                 rec.write_checkpoint(sim, case)
             } else {
@@ -660,6 +663,7 @@ pub fn run_to<const D: usize>(
         summary.steps += 1;
         iterations += report.solve.iterations;
         summary.max_iterations = summary.max_iterations.max(report.solve.iterations);
+        summary.pc_setups += report.solve.setups;
         if let Err(e) = written {
             break Err(e);
         }

@@ -19,6 +19,8 @@ pub struct SolveStats {
     pub setup_seconds: f64,
     /// Seconds in the iterations.
     pub solve_seconds: f64,
+    /// Preconditioners built for this solve (0: an earlier one was reused).
+    pub setups: usize,
 }
 
 /// A solver of the assembled PPE.
@@ -40,6 +42,14 @@ pub trait PressureSolver {
         x: &mut [f64],
     ) -> Result<SolveStats, PressureError> {
         self.solve(&a, b, x)
+    }
+
+    /// Whether the next solve starts afresh whatever its matrix, keeping nothing from earlier
+    /// solves (a preconditioner, say) that could change its result. A state saved now then
+    /// resumes bit for bit, and saving it changes nothing: the run writes its periodic
+    /// checkpoints only then.
+    fn fresh_next(&self) -> bool {
+        true
     }
 }
 

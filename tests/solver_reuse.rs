@@ -1,0 +1,148 @@
+//! The pressure solver keeping its preconditioner across steps (`-mps_pc_reuse_steps`): fewer
+//! set-ups, the same solution to the solver's tolerance, and periodic checkpoints that still
+//! resume bit for bit.
+
+mod common;
+
+use common::{csv, fresh_dir, mps, text, SMALL_DAM_BREAK};
+use std::path::Path;
+
+const REUSE: &str = "-mps_pc_reuse_steps";
+
+/// `mps run CASE --out OUT` with `args`, which must succeed.
+fn run(case: &Path, out: &Path, args: &[&str]) {
+    let mut a = vec![
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ];
+    a.extend_from_slice(args);
+    let o = mps(&a);
+    assert!(o.status.success(), "{a:?}: {}", text(&o));
+}
+
+/// `run.json`'s `pc_setups` and `steps`.
+fn setups_and_steps(out: &Path) -> (u64, u64) {
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    (
+        record["pc_setups"].as_u64().unwrap(),
+        record["steps"].as_u64().unwrap(),
+    )
+}
+
+fn case(dir: &Path) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("case.toml");
+    std::fs::write(&path, SMALL_DAM_BREAK).unwrap();
+    path
+}
+
+#[test]
+fn a_kept_preconditioner_gives_the_same_flow_with_a_tenth_of_the_setups() {
+    let dir = fresh_dir("reuse", "same-flow");
+    let case = case(&dir);
+    let (fresh, kept) = (dir.join("fresh"), dir.join("kept"));
+    // A tight tolerance, so that what differs is the preconditioner's path to the solution.
+    let tight = ["--end-time", "0.1", "-ksp_rtol", "1e-12"];
+    run(&case, &fresh, &tight);
+    run(&case, &kept, &[&tight[..], &[REUSE, "10"]].concat());
+    let (s_fresh, n_fresh) = setups_and_steps(&fresh);
+    let (s_kept, n_kept) = setups_and_steps(&kept);
+    assert_eq!(s_fresh, n_fresh, "one set-up per step by default");
+    assert_eq!(n_kept, n_fresh);
+    // At most one per 10 steps, plus those the iteration growth asks for.
+    assert!(s_kept >= n_kept / 10, "{s_kept} set-ups in {n_kept} steps");
+    assert!(s_kept <= n_kept / 5, "{s_kept} set-ups in {n_kept} steps");
+    // Both solves meet ‖r‖ ≤ 1e-12 ‖b‖: the probes' pressures, the front and the step sizes
+    // agree to far better than 1e-6 (measured: 7e-11 for the probes, 2e-15 for the front).
+    for name in ["probes.csv", "front.csv"] {
+        let (ha, a) = csv(&fresh.join(name));
+        let (hb, b) = csv(&kept.join(name));
+        assert_eq!(ha, hb);
+        assert_eq!(a.len(), b.len(), "{name}");
+        for (ra, rb) in a.iter().zip(&b) {
+            for ((x, y), h) in ra.iter().zip(rb).zip(&ha) {
+                let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+                let scale = x.abs().max(y.abs()).max(1.0);
+                assert!(
+                    (x - y).abs() <= 1e-6 * scale,
+                    "{name} {h}: {x} with a new preconditioner each step, {y} with kept ones"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn with_kept_preconditioners_a_periodic_checkpoint_resumes_bit_for_bit() {
+    let dir = fresh_dir("reuse", "resume");
+    let case = case(&dir);
+    let (whole, part) = (dir.join("whole"), dir.join("part"));
+    let opts = ["--checkpoint-interval", "0.03", REUSE, "10"];
+    run(
+        &case,
+        &whole,
+        &[&["--end-time", "0.12"][..], &opts].concat(),
+    );
+    run(&case, &part, &[&["--end-time", "0.1"][..], &opts].concat());
+    // Resume from the last periodic checkpoint, not the final one: remove the final one (the
+    // one with the highest step).
+    let mut checkpoints: Vec<_> = std::fs::read_dir(&part)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| mps::output::is_checkpoint_name(n))
+        .collect();
+    checkpoints.sort();
+    assert!(checkpoints.len() >= 2, "{checkpoints:?}");
+    std::fs::remove_file(part.join(checkpoints.last().unwrap())).unwrap();
+    let part_s = part.to_str().unwrap();
+    let o = mps(&[
+        &["run", "--resume", part_s, "--end-time", "0.12", "-q"][..],
+        &opts[2..],
+    ]
+    .concat());
+    assert!(o.status.success(), "{}", text(&o));
+    for name in ["steps.csv", "probes.csv", "front.csv"] {
+        let a = std::fs::read(whole.join(name)).unwrap();
+        let b = std::fs::read(part.join(name)).unwrap();
+        assert!(
+            a == b,
+            "{name}: the resumed run differs from the unbroken one"
+        );
+    }
+}
+
+#[test]
+fn bad_reuse_options_are_refused_with_their_name() {
+    let dir = fresh_dir("reuse", "bad");
+    let case = case(&dir);
+    for (option, value) in [
+        (REUSE, "-1"),
+        (REUSE, "ten"),
+        ("-mps_pc_reuse_growth", "0.5"),
+        ("-mps_pc_reuse_growth", "nan"),
+    ] {
+        let out = dir.join("out");
+        let o = mps(&[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--max-steps",
+            "2",
+            "-q",
+            option,
+            value,
+        ]);
+        let t = text(&o);
+        assert!(!o.status.success(), "{option} {value}: {t}");
+        assert!(
+            t.contains(option.trim_start_matches('-')),
+            "{option} {value}: {t}"
+        );
+        assert!(!t.contains("panicked"), "{t}");
+    }
+}
