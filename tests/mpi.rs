@@ -144,6 +144,17 @@ fn differences(a: &[State], b: &[State], what: &str) -> (f64, f64) {
 /// Runs `case` for `max_steps` steps on each rank count, a particle file every step, and
 /// checks every run against the first count's, step by step; returns the figures.
 fn agree(name: &str, case: &str, max_steps: &str, counts: &[usize]) -> Vec<(usize, f64, f64)> {
+    agree_with(name, case, max_steps, counts, &[])
+}
+
+/// [`agree`] with more options for every run.
+fn agree_with(
+    name: &str,
+    case: &str,
+    max_steps: &str,
+    counts: &[usize],
+    extra: &[&str],
+) -> Vec<(usize, f64, f64)> {
     let root = fresh_dir("mpi", name);
     let case = case_file(&root, "case.toml", &every_step(case));
     let mut reference: Option<(Vec<State>, Vec<Row>)> = None;
@@ -161,6 +172,7 @@ fn agree(name: &str, case: &str, max_steps: &str, counts: &[usize]) -> Vec<(usiz
                 ],
                 &["--max-steps", max_steps, "-q"][..],
                 &SOLVER[..],
+                extra,
             ]
             .concat(),
         );
@@ -623,5 +635,32 @@ fn a_resume_on_as_many_ranks_is_bit_for_bit() {
         let a = std::fs::read(whole.join(name)).unwrap();
         let b = std::fs::read(part.join(name)).unwrap();
         assert!(a == b, "{name} differs");
+    }
+}
+
+/// With kept preconditioners (`-mps_pc_reuse_steps 10`) the particles stay with their ranks
+/// between rebuilds, so every rank keeps its unknowns and the preconditioner serves 10 steps
+/// under MPI as on one process; the runs still agree with the serial one in every step.
+#[test]
+fn kept_preconditioners_under_mpi_agree_with_one_rank_in_every_step() {
+    let _job = one_job();
+    if !mpirun_available() {
+        return;
+    }
+    let reuse = ["-mps_pc_reuse_steps", "10"];
+    agree_with("reuse", common::SMALL_DAM_BREAK, "150", &[1, 2, 3], &reuse);
+    for n in [1, 2, 3] {
+        // The folder `agree_with` ran in (fresh_dir would empty it).
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join("mpi-reuse")
+            .join(format!("n{n}"));
+        let record: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        let setups = record["pc_setups"].as_u64().unwrap();
+        // One per 10 steps, plus those iteration growth or a spill asks for.
+        assert!(
+            (15..=30).contains(&setups),
+            "-n {n}: {setups} set-ups in 150 steps"
+        );
     }
 }

@@ -273,14 +273,46 @@ impl Decomposition {
     }
 
     /// Chooses the halo of every rank and appends this rank's to `p`.
+    ///
+    /// Rank q's halo is every particle of another rank within R of q's owned extent
+    /// [lo_q, hi_q] along the axis (not of its slab: between migrations a particle may have
+    /// crossed its slab's cut and still be owned by q), so every neighbour list of an owned
+    /// particle is whole whichever rank owns it.
     fn build_halo<const D: usize>(&mut self, p: &mut Particles<D>) {
         let (a, w) = (self.axis, self.halo_width);
         for s in &mut self.send {
             s.clear();
         }
+        let x = |i: usize| p.position[i][a];
+        let lo = (0..p.n_owned).map(x).fold(f64::INFINITY, f64::min);
+        let hi = (0..p.n_owned).map(x).fold(f64::NEG_INFINITY, f64::max);
+        let mut extents = vec![0.0; 2 * self.size];
+        self.world.all_gather_into(&[lo, hi][..], &mut extents[..]);
+        // How far any rank's particles have strayed beyond its slab: candidates are the ranks
+        // whose slabs lie within R plus that of a particle, then tested on their extents.
+        let slab = |q: usize| {
+            let below = if q == 0 {
+                f64::NEG_INFINITY
+            } else {
+                self.cuts[q - 1]
+            };
+            let above = self.cuts.get(q).copied().unwrap_or(f64::INFINITY);
+            (below, above)
+        };
+        let stray = (0..self.size)
+            .filter(|&q| extents[2 * q] <= extents[2 * q + 1])
+            .map(|q| {
+                let (below, above) = slab(q);
+                (below - extents[2 * q])
+                    .max(extents[2 * q + 1] - above)
+                    .max(0.0)
+            })
+            .fold(0.0, f64::max);
         for i in 0..p.n_owned {
-            for q in slabs::reaching(&self.cuts, p.position[i][a], w) {
-                if q != self.rank {
+            let xi = x(i);
+            for q in slabs::reaching(&self.cuts, xi, w + stray) {
+                let (lo_q, hi_q) = (extents[2 * q], extents[2 * q + 1]);
+                if q != self.rank && lo_q - w <= xi && xi <= hi_q + w {
                     self.send[q].push(i as u32);
                 }
             }
@@ -469,17 +501,20 @@ impl<const D: usize> Exchange<D> for Decomposition {
         particles: &mut Particles<D>,
         number_density: &mut Vec<f64>,
         free_surface: &mut Vec<bool>,
+        migrate: bool,
     ) {
         let t = Instant::now();
         particles.drop_halo();
-        let works = self.works(particles);
-        let mean = works.iter().sum::<f64>() / self.size as f64;
-        let max = works.iter().cloned().fold(0.0, f64::max);
-        if max > (1.0 + REBALANCE) * mean {
-            self.cut(particles);
-            self.rebalances += 1;
+        if migrate {
+            let works = self.works(particles);
+            let mean = works.iter().sum::<f64>() / self.size as f64;
+            let max = works.iter().cloned().fold(0.0, f64::max);
+            if max > (1.0 + REBALANCE) * mean {
+                self.cut(particles);
+                self.rebalances += 1;
+            }
+            self.migrate(particles, number_density, free_surface);
         }
-        self.migrate(particles, number_density, free_surface);
         self.build_halo(particles);
         self.seconds += t.elapsed().as_secs_f64();
     }

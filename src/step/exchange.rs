@@ -69,18 +69,21 @@ pub trait Exchange<const D: usize> {
         number_density: &mut Vec<f64>,
         free_surface: &mut Vec<bool>,
     ) {
-        self.redistribute(particles, number_density, free_surface);
+        self.redistribute(particles, number_density, free_surface, true);
     }
 
-    /// After a step: every owned particle that is now in another rank's part moves there (with
-    /// its `number_density` and `free_surface`, which are per owned particle), the parts are
-    /// rebalanced when their work has drifted apart, and the halo is rebuilt for the next step.
+    /// After a step: with `migrate`, every owned particle that is now in another rank's part
+    /// moves there (with its `number_density` and `free_surface`, which are per owned
+    /// particle) and the parts are rebalanced when their work has drifted apart; in any case
+    /// the halo is rebuilt for the next step. Without `migrate` every rank keeps its particles
+    /// and so its pressure unknowns, whose count a kept preconditioner needs unchanged.
     /// On entry `particles` holds no halo (`n_owned == len()`).
     fn redistribute(
         &mut self,
         particles: &mut Particles<D>,
         number_density: &mut Vec<f64>,
         free_surface: &mut Vec<bool>,
+        migrate: bool,
     );
 
     /// The layout of the parts (the cuts of the slabs; none on one process), for a checkpoint
@@ -134,5 +137,6 @@ impl<const D: usize> Exchange<D> for Serial {
     fn gather_i64(&mut self, values: &[i64]) -> Vec<i64> {
         values.to_vec()
     }
-    fn redistribute(&mut self, _: &mut Particles<D>, _: &mut Vec<f64>, _: &mut Vec<bool>) {}
+    fn redistribute(&mut self, _: &mut Particles<D>, _: &mut Vec<f64>, _: &mut Vec<bool>, _: bool) {
+    }
 }

@@ -151,6 +151,10 @@ pub struct StepState<const D: usize> {
     pub collisions: usize,
     /// The pressure solve.
     pub solve: SolveStats,
+    /// Whether the solver starts afresh next step ([`PressureSolver::fresh_next`]): then, under
+    /// MPI, particles migrate to their new owners (a kept preconditioner needs every rank's
+    /// unknowns unchanged until it is rebuilt).
+    pub fresh_next: bool,
     /// Unknowns of the PPE.
     pub unknowns: usize,
     /// Particles the cluster guard set to p = 0.
@@ -519,6 +523,7 @@ impl<const D: usize> Simulation<D> {
         timers.add(Phase::SolverSetup, solve.setup_seconds);
         timers.add(Phase::Solve, solve.solve_seconds);
         (s.pressure, s.solve) = (pressure, solve);
+        s.fresh_next = solver.fresh_next();
         Ok(())
     }
 
@@ -550,10 +555,13 @@ impl<const D: usize> Simulation<D> {
         self.particles.drop_halo();
         let spilled = self.remove_spilled();
         let x = &mut *self.exchange;
+        // A spill changes the unknowns anyway: the particles may as well move then too.
+        let migrate = s.fresh_next || x.any(!spilled.is_empty());
         x.redistribute(
             &mut self.particles,
             &mut self.number_density,
             &mut self.free_surface,
+            migrate,
         );
         let n_fluid = x.sum(self.particles.count(Kind::Fluid) as u64) as usize;
         let collisions = x.sum(s.collisions as u64) as usize;
