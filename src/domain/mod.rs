@@ -198,14 +198,20 @@ impl Decomposition {
         all
     }
 
-    /// New cuts for the owned particles of every rank.
-    fn cut<const D: usize>(&mut self, p: &Particles<D>) {
+    /// The owned particles as (coordinate along the axis, work), and the coordinates'
+    /// extent (lo, hi) (infinite and empty with no particle).
+    fn points<const D: usize>(&self, p: &Particles<D>) -> (Vec<(f64, f64)>, (f64, f64)) {
         let a = self.axis;
         let points: Vec<(f64, f64)> = (0..p.n_owned)
             .map(|i| (p.position[i][a], work(p.kind[i])))
             .collect();
-        let lo = points.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
-        let hi = points.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+        let extent = extent(points.iter().map(|x| x.0));
+        (points, extent)
+    }
+
+    /// New cuts for the owned particles of every rank.
+    fn cut<const D: usize>(&mut self, p: &Particles<D>) {
+        let (points, (lo, hi)) = self.points(p);
         let (mut glo, mut ghi) = (0.0, 0.0);
         self.world
             .all_reduce_into(&lo, &mut glo, mpi::collective::SystemOperation::min());
@@ -284,8 +290,7 @@ impl Decomposition {
             s.clear();
         }
         let x = |i: usize| p.position[i][a];
-        let lo = (0..p.n_owned).map(x).fold(f64::INFINITY, f64::min);
-        let hi = (0..p.n_owned).map(x).fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = extent((0..p.n_owned).map(x));
         let mut extents = vec![0.0; 2 * self.size];
         self.world.all_gather_into(&[lo, hi][..], &mut extents[..]);
         // How far any rank's particles have strayed beyond its slab: candidates are the ranks
@@ -473,12 +478,7 @@ impl<const D: usize> Exchange<D> for Decomposition {
         particles.drop_halo();
         // Every rank holds every particle: each cuts alike (no histogram needs adding up) and
         // keeps its own slab.
-        let a = self.axis;
-        let points: Vec<(f64, f64)> = (0..particles.n_owned)
-            .map(|i| (particles.position[i][a], work(particles.kind[i])))
-            .collect();
-        let lo = points.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
-        let hi = points.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
+        let (points, (lo, hi)) = self.points(particles);
         self.cuts = match self.reuse.take() {
             Some(cuts) => cuts,
             None => slabs::balanced_cuts(&points, self.size, (lo, hi), &mut |_| ()),
@@ -533,6 +533,13 @@ impl<const D: usize> Exchange<D> for Decomposition {
     fn take_seconds(&mut self) -> f64 {
         std::mem::take(&mut self.seconds)
     }
+}
+
+/// The least and the greatest of `xs` (infinite and empty when there are none).
+fn extent(xs: impl Iterator<Item = f64>) -> (f64, f64) {
+    xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    })
 }
 
 /// The entries of `v` where `mine` holds.
