@@ -512,7 +512,7 @@ impl Method {
                 source: Source::Relaxed,
                 surface: SurfaceRule::NeighbourCount,
                 gradient: GradientForm::Sum,
-                shifting: 0.02,
+                shifting: 0.05,
             },
         }
     }
