@@ -11,6 +11,11 @@ use std::process::Output;
 
 const W: u32 = 640;
 const H: u32 = 480;
+/// The still-water error of the quick study's median frame, at most: 0.053 is measured with
+/// the reduction at its 1.5 l0 (a column 8 particles wide, 16 deep, whose pressure radius
+/// holds two spacings), under 0.011 without it; the paper's method gives 1.2 to 3.5 at l0, or
+/// its run fails.
+const STILL_MEDIAN: f64 = 0.1;
 
 fn dir(name: &str) -> PathBuf {
     common::fresh_dir("study", name)
@@ -107,7 +112,7 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
 
     // The summary: one complete row per variant, every run finished, fronts measured.
     let (header, rows) = csv(&d.join("summary.csv"));
-    assert_eq!(header.len(), 18);
+    assert_eq!(header.len(), 20);
     assert_eq!(rows.len(), 6);
     for (r, v) in rows.iter().zip(variants) {
         assert_eq!(r[0], v);
@@ -124,7 +129,7 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
             rms < 0.5 && shifted < 0.5,
             "{v}: front RMS {rms}, shifted {shifted}"
         );
-        let (mean, max): (f64, f64) = (r[15].parse().unwrap(), r[16].parse().unwrap());
+        let (mean, max): (f64, f64) = (r[17].parse().unwrap(), r[18].parse().unwrap());
         // The pressure field's measures: shares in percent, a distance of about l0.
         for k in [12, 13] {
             let share: f64 = r[k].parse().unwrap();
@@ -136,6 +141,13 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
         }
         let nn: f64 = r[14].parse().unwrap();
         assert!(nn > 0.5 && nn < 1.5, "{v}: nearest neighbour {nn} l0");
+        // Each variant in still water, with the case's recommended configuration: hydrostatic
+        // in the median frame within STILL_MEDIAN (at the paper's resolution 0.004 to 0.029).
+        let (median, worst): (f64, f64) = (r[15].parse().unwrap(), r[16].parse().unwrap());
+        assert!(
+            median <= STILL_MEDIAN && worst >= median,
+            "{v}: still water {median} {worst}"
+        );
         assert!(mean >= 1.0 && max >= mean, "{v}: KSP {mean} {max}");
     }
     // The histories on their 1 ms grid: time, then the case's three probes per variant, to the

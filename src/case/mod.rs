@@ -783,6 +783,42 @@ impl Case {
         Ok(())
     }
 
+    /// The still water of this case, on which a variant's pressure can be checked against
+    /// ρ g (h − y): the case's fluid block at rest in a closed tank of the block's own length
+    /// and half as high again, every numerical setting kept, no probes or gauges, to
+    /// `end_time`, a particle file every 0.01 s. Refused (naming the case) when the case has
+    /// no fluid block of the `[geometry]` shorthand.
+    pub fn still_water(&self, end_time: f64) -> Result<Case, CaseError> {
+        let g = &self.geometry;
+        if g.fluid.is_empty() || !g.parts.is_empty() {
+            return Err(CaseError::Invalid {
+                file: self.file.clone(),
+                key: "geometry.fluid".into(),
+                value: "none, or with parts".into(),
+                allowed: "a case whose fluid is the one block of the shorthand, for its \
+                          still water"
+                    .into(),
+            });
+        }
+        let mut raw = CaseFile::from(self);
+        raw.case.get_or_insert_with(Default::default).name =
+            Some(format!("{}-still-water", self.name));
+        let geometry = raw.geometry.get_or_insert_with(Default::default);
+        let mut tank = g.fluid.clone();
+        tank[1] *= 1.5;
+        geometry.tank = Some(tank);
+        geometry.fluid = Some(g.fluid.clone());
+        geometry.fluid_origin = None;
+        geometry.domain = None;
+        raw.probes.clear();
+        raw.gauges.clear();
+        let run = raw.run.get_or_insert_with(Default::default);
+        run.end_time = Some(end_time);
+        run.output_interval = 0.01;
+        run.surface = false;
+        raw.validate(&self.file, None)
+    }
+
     /// The variant's label, e.g. `log+reduction`.
     pub fn variant(&self) -> String {
         format!(
@@ -967,6 +1003,31 @@ mod tests {
 
     const SMALL: &str = "[case]\nname = \"small\"\ndimension = 2\n[geometry]\ntank = [0.4, 0.3]\n\
         fluid = [0.1, 0.2]\n[numerics]\nl0 = 0.01\n[run]\nend_time = 0.1\n";
+
+    #[test]
+    fn still_water_is_the_fluid_block_at_rest_in_a_tank_of_its_length() {
+        let text = format!("{SMALL}[[probes]]\nposition = [0.4, 0.0]\n");
+        let mut case = Case::from_toml(&text, Path::new("small.toml")).unwrap();
+        case.set_method(Method::Stabilised);
+        let still = case.still_water(1.5).unwrap();
+        assert_eq!(still.name, "small-still-water");
+        assert_eq!(still.geometry.tank, [0.1, 0.30000000000000004]);
+        assert_eq!(still.geometry.fluid, case.geometry.fluid);
+        assert!(still.probes.is_empty());
+        assert_eq!((still.run.end_time, still.run.output_interval), (1.5, 0.01));
+        // Every numerical setting kept.
+        assert_eq!(still.numerics, case.numerics);
+        assert_eq!(still.physics, case.physics);
+
+        // A case with parts besides the block: its still water is not the block's alone.
+        let parts = format!(
+            "{SMALL}[[geometry.parts]]\nkind = \"fluid\"\nshape = \"box\"\n\
+             origin = [0.2, 0.0]\nsize = [0.1, 0.05]\n"
+        );
+        let case = Case::from_toml(&parts, Path::new("parts.toml")).unwrap();
+        let e = case.still_water(1.5).unwrap_err().to_string();
+        assert!(e.contains("geometry.fluid"), "{e}");
+    }
 
     #[test]
     fn set_l0_validates_the_case_again_at_the_new_spacing() {

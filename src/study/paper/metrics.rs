@@ -61,6 +61,9 @@ pub struct Outcome {
     /// The least, over the particle files, of the fluid's mean nearest-neighbour distance, in
     /// l0 ([`crate::study::pressure::mean_nearest_neighbour`]).
     pub nearest_min: Option<f64>,
+    /// The hydrostatic error of the variant's run in still water ([`crate::case::Case::still_water`]),
+    /// in the median particle file after 0.5 s and in the worst; `None` when that run failed.
+    pub still_water: Option<[f64; 2]>,
 }
 
 /// The times of [`Outcome::nonpositive`], s.
@@ -117,6 +120,7 @@ impl Outcome {
         Ok(Outcome {
             nonpositive,
             nearest_min,
+            still_water: None,
             roughness: (!rough.is_empty()).then(|| rough.iter().sum::<f64>() / rough.len() as f64),
             variant,
             dir: dir.into(),
@@ -162,6 +166,7 @@ impl Outcome {
             roughness: None,
             nonpositive: [None; 2],
             nearest_min: None,
+            still_water: None,
         }
     }
 

@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use super::{Outcome, PaperOptions};
 use crate::case::Case;
 use crate::model::weight::Weight;
+use crate::output::{Pvd, PVD_FILE};
 use crate::study::jobs::{path_arg, write_case, Ended, Job, Runner};
+use crate::study::pressure::hydrostatic_error;
+use crate::study::read_frame;
 use crate::study::StudyError;
 
 /// One of the paper's six variants: what its run changes in the base case ([`Variant::apply`])
@@ -79,6 +82,22 @@ impl Variant {
         dir.join("logs").join(format!("{}.log", self.slug()))
     }
 
+    /// Its run in still water ([`Case::still_water`]) in the study folder `dir`.
+    pub fn still_water_dir(&self, dir: &Path) -> PathBuf {
+        dir.join("runs").join(self.still_water_name())
+    }
+
+    /// The name of its still-water run's case, folder and log.
+    fn still_water_name(&self) -> String {
+        format!("{}-still-water", self.slug())
+    }
+
+    /// Its still-water run's log in the study folder `dir`.
+    fn still_water_log(&self, dir: &Path) -> PathBuf {
+        dir.join("logs")
+            .join(format!("{}.log", self.still_water_name()))
+    }
+
     /// Its run: the base `case` with this variant applied, written to the study folder `dir`,
     /// run into [`Variant::run_dir`] with `threads` threads and the further arguments `extra`
     /// (PETSc options).
@@ -89,23 +108,53 @@ impl Variant {
         extra: &[String],
         threads: usize,
     ) -> Result<Job, StudyError> {
+        let (name, out, log) = (self.slug(), self.run_dir(dir), self.log(dir));
+        self.job_in(case, dir, (name, out, log), extra, threads)
+    }
+
+    /// Its run in `still` (the base case's [`Case::still_water`]), as [`Variant::job`], into
+    /// [`Variant::still_water_dir`].
+    pub fn still_water_job(
+        &self,
+        still: &Case,
+        dir: &Path,
+        extra: &[String],
+        threads: usize,
+    ) -> Result<Job, StudyError> {
+        let names = (
+            self.still_water_name(),
+            self.still_water_dir(dir),
+            self.still_water_log(dir),
+        );
+        self.job_in(still, dir, names, extra, threads)
+    }
+
+    /// The run of `case` with this variant applied, under (name, run folder, log).
+    fn job_in(
+        &self,
+        case: &Case,
+        dir: &Path,
+        (name, out, log): (String, PathBuf, PathBuf),
+        extra: &[String],
+        threads: usize,
+    ) -> Result<Job, StudyError> {
         let mut c = case.clone();
         self.apply(&mut c);
-        let file = write_case(dir, &self.slug(), &c)?;
+        let file = write_case(dir, &name, &c)?;
         let mut args: Vec<String> = vec![
             "run".into(),
             path_arg(&file),
             "--out".into(),
-            path_arg(&self.run_dir(dir)),
+            path_arg(&out),
             "--overwrite".into(),
             "--boundary".into(),
             "--quiet".into(),
         ];
         args.extend(extra.iter().cloned());
         Ok(Job {
-            name: self.slug(),
+            name,
             args,
-            log: self.log(dir),
+            log,
             threads: Some(threads),
         })
     }
@@ -138,15 +187,19 @@ pub(super) fn run_variants(
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = (cores / jobs).max(1);
     let variants = Variant::all();
-    let work = variants
-        .iter()
-        .map(|v| v.job(case, dir, &options.settings.petsc_options, threads))
-        .collect::<Result<Vec<Job>, StudyError>>()?;
+    let still = case.still_water(STILL_WATER_END)?;
+    let mut work = Vec::new();
+    for v in &variants {
+        work.push(v.job(case, dir, &options.settings.petsc_options, threads)?);
+    }
+    for v in &variants {
+        work.push(v.still_water_job(&still, dir, &options.settings.petsc_options, threads)?);
+    }
     let ended = if options.no_run {
         vec![Ended::NOT_RUN; work.len()]
     } else {
         (runner.progress)(&format!(
-            "running the six variants, {jobs} at a time, into {}",
+            "running the six variants and each in still water, {jobs} at a time, into {}",
             dir.join("runs").display()
         ));
         runner.run(&work, jobs)?
@@ -159,9 +212,49 @@ pub(super) fn run_variants(
         .zip(&ended)
         .map(|(v, e)| {
             let run = v.run_dir(dir);
-            Outcome::load(*v, &run, case.numerics.l0)
-                .unwrap_or_else(|err| Outcome::failed(*v, &run, e.failure(&v.log(dir), &err)))
+            let mut o = Outcome::load(*v, &run, case.numerics.l0)
+                .unwrap_or_else(|err| Outcome::failed(*v, &run, e.failure(&v.log(dir), &err)));
+            o.still_water = still_water_errors(&v.still_water_dir(dir), &still);
+            o
         })
         .collect();
     Ok(Some(outcomes))
+}
+
+/// The still-water runs' end time, s: the start-up wave has settled by half of it.
+pub const STILL_WATER_END: f64 = 1.5;
+/// The still-water errors are taken over the particle files after this time, s.
+pub const STILL_WATER_FROM: f64 = 0.5;
+
+/// The hydrostatic error ([`hydrostatic_error`] with the depth of `still`'s fluid) of each
+/// particle file of the still-water run in `run` after [`STILL_WATER_FROM`]: its median and
+/// its largest; `None` when the run did not finish or left no file to measure.
+fn still_water_errors(run: &Path, still: &Case) -> Option<[f64; 2]> {
+    let record = crate::study::read_record(run).ok()?;
+    if record.status != crate::output::RunStatus::Finished {
+        return None;
+    }
+    let pvd = Pvd::read(&run.join(PVD_FILE)).ok()?;
+    let (rho, h) = (still.physics.density, still.geometry.fluid[1]);
+    let g = still
+        .physics
+        .gravity
+        .iter()
+        .map(|x| x * x)
+        .sum::<f64>()
+        .sqrt();
+    let mut e: Vec<f64> = Vec::new();
+    for entry in pvd.entries().iter().filter(|e| e.time > STILL_WATER_FROM) {
+        e.extend(hydrostatic_error(
+            &read_frame(run, &entry.file).ok()?,
+            rho,
+            g,
+            h,
+        ));
+    }
+    if e.is_empty() {
+        return None;
+    }
+    e.sort_by(f64::total_cmp);
+    Some([e[e.len() / 2], e[e.len() - 1]])
 }

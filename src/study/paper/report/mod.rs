@@ -77,6 +77,18 @@ fn columns() -> Vec<Column<Outcome>> {
             3,
             |o| Number(o.nearest_min),
         ),
+        column(
+            Some("still_water_median"),
+            Some("still water: median frame error"),
+            3,
+            |o| Number(o.still_water.map(|e| e[0])),
+        ),
+        column(
+            Some("still_water_worst"),
+            Some("still water: worst frame error"),
+            3,
+            |o| Number(o.still_water.map(|e| e[1])),
+        ),
         column(Some("ksp_mean"), Some("KSP mean"), 1, |o| {
             Number(Some(o.ksp_mean))
         }),
