@@ -164,7 +164,7 @@ fn the_quick_paper_study_writes_every_figure_and_a_complete_report() {
     let table = md_table(&md, "## The six variants");
     assert_eq!(table.len(), 6);
     for r in &table {
-        assert_eq!(r.len(), 14, "{r:?}");
+        assert_eq!(r.len(), 16, "{r:?}");
         assert!(r.iter().all(|c| !c.is_empty() && c != "–"), "{r:?}");
     }
     for link in md.split("](").skip(1) {
