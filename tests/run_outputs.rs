@@ -23,8 +23,8 @@ use std::thread::sleep;
 use std::time::Duration;
 
 use mps::output::{
-    checkpoint_files, read_vtu, verify_output_dir, vtu_name, Checkpoint, Frame, Pvd, DUMMY, FLUID,
-    WALL,
+    checkpoint_files, read_vtu, verify_output_dir, vtu_name, Checkpoint, Frame, Pvd, RunRecord,
+    RunStatus, DUMMY, FLUID, WALL,
 };
 
 /// The small dam break: a 0.2 m x 0.4 m column in a 0.8 m x 0.6 m tank.
@@ -598,9 +598,8 @@ fn a_run_killed_anytime_leaves_whole_files_and_resumes_to_the_same_end() {
         let what = format!("killed {delay_ms} ms after the first checkpoint");
         // The run may have finished (run.json says so) in the moment before the kill landed.
         let finished = status.success()
-            || std::fs::read_to_string(out.join("run.json")).is_ok_and(|t| {
-                t.contains("\"status\": \"finished\"") || t.contains("\"status\":\"finished\"")
-            });
+            || RunRecord::read(&out.join("run.json"))
+                .is_ok_and(|r| r.status == RunStatus::Finished);
         if finished {
             // The run finished first: nothing was interrupted; the check below still holds.
             println!("{what}: the run had finished");

@@ -74,28 +74,22 @@ impl Variant {
 
     /// Its run's folder in the study folder `dir`.
     pub fn run_dir(&self, dir: &Path) -> PathBuf {
-        dir.join("runs").join(self.slug())
+        run_folder(dir, &self.slug())
     }
 
     /// Its run's log in the study folder `dir`.
     fn log(&self, dir: &Path) -> PathBuf {
-        dir.join("logs").join(format!("{}.log", self.slug()))
+        log_file(dir, &self.slug())
     }
 
     /// Its run in still water ([`Case::still_water`]) in the study folder `dir`.
     pub fn still_water_dir(&self, dir: &Path) -> PathBuf {
-        dir.join("runs").join(self.still_water_name())
+        run_folder(dir, &self.still_water_name())
     }
 
     /// The name of its still-water run's case, folder and log.
     fn still_water_name(&self) -> String {
         format!("{}-still-water", self.slug())
-    }
-
-    /// Its still-water run's log in the study folder `dir`.
-    fn still_water_log(&self, dir: &Path) -> PathBuf {
-        dir.join("logs")
-            .join(format!("{}.log", self.still_water_name()))
     }
 
     /// Its run: the base `case` with this variant applied, written to the study folder `dir`,
@@ -108,8 +102,7 @@ impl Variant {
         extra: &[String],
         threads: usize,
     ) -> Result<Job, StudyError> {
-        let (name, out, log) = (self.slug(), self.run_dir(dir), self.log(dir));
-        self.job_in(case, dir, (name, out, log), extra, threads)
+        self.job_named(self.slug(), case, dir, extra, threads)
     }
 
     /// Its run in `still` (the base case's [`Case::still_water`]), as [`Variant::job`], into
@@ -121,20 +114,15 @@ impl Variant {
         extra: &[String],
         threads: usize,
     ) -> Result<Job, StudyError> {
-        let names = (
-            self.still_water_name(),
-            self.still_water_dir(dir),
-            self.still_water_log(dir),
-        );
-        self.job_in(still, dir, names, extra, threads)
+        self.job_named(self.still_water_name(), still, dir, extra, threads)
     }
 
-    /// The run of `case` with this variant applied, under (name, run folder, log).
-    fn job_in(
+    /// The run of `case` with this variant applied, its case file, folder and log named `name`.
+    fn job_named(
         &self,
+        name: String,
         case: &Case,
         dir: &Path,
-        (name, out, log): (String, PathBuf, PathBuf),
         extra: &[String],
         threads: usize,
     ) -> Result<Job, StudyError> {
@@ -145,16 +133,16 @@ impl Variant {
             "run".into(),
             path_arg(&file),
             "--out".into(),
-            path_arg(&out),
+            path_arg(&run_folder(dir, &name)),
             "--overwrite".into(),
             "--boundary".into(),
             "--quiet".into(),
         ];
         args.extend(extra.iter().cloned());
         Ok(Job {
+            log: log_file(dir, &name),
             name,
             args,
-            log,
             threads: Some(threads),
         })
     }
@@ -172,6 +160,16 @@ impl Variant {
             w + 3
         }
     }
+}
+
+/// The folder of the run `name` in the study folder `dir`.
+fn run_folder(dir: &Path, name: &str) -> PathBuf {
+    dir.join("runs").join(name)
+}
+
+/// The log of the run `name` in the study folder `dir`.
+fn log_file(dir: &Path, name: &str) -> PathBuf {
+    dir.join("logs").join(format!("{name}.log"))
 }
 
 /// Runs every variant of `case` into the study folder (`jobs` at a time; none with `--no-run`)
@@ -235,14 +233,11 @@ fn still_water_errors(run: &Path, still: &Case) -> Option<[f64; 2]> {
         return None;
     }
     let pvd = Pvd::read(&run.join(PVD_FILE)).ok()?;
-    let (rho, h) = (still.physics.density, still.geometry.fluid[1]);
-    let g = still
-        .physics
-        .gravity
-        .iter()
-        .map(|x| x * x)
-        .sum::<f64>()
-        .sqrt();
+    let (rho, g, h) = (
+        still.physics.density,
+        still.physics.g(),
+        still.geometry.fluid[1],
+    );
     let mut e: Vec<f64> = Vec::new();
     for entry in pvd.entries().iter().filter(|e| e.time > STILL_WATER_FROM) {
         e.extend(hydrostatic_error(
