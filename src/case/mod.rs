@@ -784,20 +784,18 @@ impl Case {
     }
 
     /// The still water of this case, on which a variant's pressure can be checked against
-    /// ρ g (h − y): the case's fluid block at rest in a closed tank of the block's own length
-    /// and half as high again, every numerical setting kept, no probes or gauges, to
-    /// `end_time`, a particle file every 0.01 s. Refused (naming the case) when the case has
-    /// no fluid block of the `[geometry]` shorthand.
+    /// ρ g (h − y): the case's fluid block alone (its parts, probes and gauges left out) at rest
+    /// in a closed tank of the block's own length and half as high again, every numerical
+    /// setting kept, to `end_time`, a particle file every 0.01 s. Refused (naming the case)
+    /// when the case has no fluid block of the `[geometry]` shorthand.
     pub fn still_water(&self, end_time: f64) -> Result<Case, CaseError> {
         let g = &self.geometry;
-        if g.fluid.is_empty() || !g.parts.is_empty() {
+        if g.fluid.is_empty() {
             return Err(CaseError::Invalid {
                 file: self.file.clone(),
                 key: "geometry.fluid".into(),
-                value: "none, or with parts".into(),
-                allowed: "a case whose fluid is the one block of the shorthand, for its \
-                          still water"
-                    .into(),
+                value: "none".into(),
+                allowed: "a fluid block, for the case's still water".into(),
             });
         }
         let mut raw = CaseFile::from(self);
@@ -809,6 +807,7 @@ impl Case {
         geometry.tank = Some(tank);
         geometry.fluid = Some(g.fluid.clone());
         geometry.fluid_origin = None;
+        geometry.parts.clear();
         geometry.domain = None;
         raw.probes.clear();
         raw.gauges.clear();
@@ -1019,12 +1018,17 @@ mod tests {
         assert_eq!(still.numerics, case.numerics);
         assert_eq!(still.physics, case.physics);
 
-        // A case with parts besides the block: its still water is not the block's alone.
-        let parts = format!(
-            "{SMALL}[[geometry.parts]]\nkind = \"fluid\"\nshape = \"box\"\n\
-             origin = [0.2, 0.0]\nsize = [0.1, 0.05]\n"
-        );
-        let case = Case::from_toml(&parts, Path::new("parts.toml")).unwrap();
+        // A case with parts besides the block: the block alone.
+        let parts = "[[geometry.parts]]\nkind = \"fluid\"\nshape = \"box\"\n\
+                     origin = [0.2, 0.0]\nsize = [0.1, 0.05]\n";
+        let case = Case::from_toml(&format!("{SMALL}{parts}"), Path::new("parts.toml")).unwrap();
+        let still = case.still_water(1.5).unwrap();
+        assert!(still.geometry.parts.is_empty());
+        assert_eq!(still.geometry.fluid, case.geometry.fluid);
+
+        // A case whose fluid is all parts has no block to stand still.
+        let no_block = SMALL.replace("fluid = [0.1, 0.2]\n", "");
+        let case = Case::from_toml(&format!("{no_block}{parts}"), Path::new("parts.toml")).unwrap();
         let e = case.still_water(1.5).unwrap_err().to_string();
         assert!(e.contains("geometry.fluid"), "{e}");
     }

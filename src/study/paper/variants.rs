@@ -185,13 +185,19 @@ pub(super) fn run_variants(
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = (cores / jobs).max(1);
     let variants = Variant::all();
-    let still = case.still_water(STILL_WATER_END)?;
+    // A case without a fluid block has no still water: its columns stay empty.
+    let still = case
+        .still_water(STILL_WATER_END)
+        .inspect_err(|e| (runner.progress)(&format!("no still-water runs: {e}")))
+        .ok();
     let mut work = Vec::new();
     for v in &variants {
         work.push(v.job(case, dir, &options.settings.petsc_options, threads)?);
     }
-    for v in &variants {
-        work.push(v.still_water_job(&still, dir, &options.settings.petsc_options, threads)?);
+    if let Some(still) = &still {
+        for v in &variants {
+            work.push(v.still_water_job(still, dir, &options.settings.petsc_options, threads)?);
+        }
     }
     let ended = if options.no_run {
         vec![Ended::NOT_RUN; work.len()]
@@ -212,7 +218,8 @@ pub(super) fn run_variants(
             let run = v.run_dir(dir);
             let mut o = Outcome::load(*v, &run, case.numerics.l0)
                 .unwrap_or_else(|err| Outcome::failed(*v, &run, e.failure(&v.log(dir), &err)));
-            o.still_water = still_water_errors(&v.still_water_dir(dir), &still);
+            o.still_water = (still.as_ref())
+                .and_then(|still| still_water_errors(&v.still_water_dir(dir), still));
             o
         })
         .collect();
