@@ -682,6 +682,38 @@ fn output_dir_is_created_and_guarded() {
     assert!(prepare_output_dir(&dir, false).is_err());
 }
 
+/// A child spawned by another thread holds a copy of every open descriptor until its `exec`,
+/// and with it the folder's lock: without a wait for such windows, about one lock in ten
+/// taken right after another was refused here (CI failed on it once).
+#[test]
+fn lock_is_not_refused_while_another_thread_spawns_children() {
+    let root = tmp();
+    let dir = root.path().join("out");
+    fs::create_dir(&dir).unwrap();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let spawner = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut n = 0;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                Command::new("true").status().unwrap();
+                n += 1;
+            }
+            n
+        })
+    };
+    let mut refused = 0;
+    for _ in 0..2000 {
+        if OutputLock::acquire(&dir).is_err() {
+            refused += 1;
+        }
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let spawned = spawner.join().unwrap();
+    assert!(spawned > 10, "only {spawned} children ran beside the locks");
+    assert_eq!(refused, 0, "{refused} of 2000 locks refused");
+}
+
 #[test]
 fn output_dir_that_cannot_be_created_or_written_is_reported() {
     let root = tmp();

@@ -11,12 +11,17 @@ use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
+use std::time::{Duration, Instant};
+
 use rustix::fs::{flock, FlockOperation};
 
 use super::OutputError;
 
 /// The lock file in an output folder.
 pub const LOCK_FILE: &str = ".mps.lock";
+
+/// How long a lock held under this process's own id is waited for; see [`OutputLock::acquire`].
+const OWN_LOCK_WAIT: Duration = Duration::from_secs(2);
 
 /// The exclusive lock on an output folder; released when dropped (or when the process ends).
 #[derive(Debug)]
@@ -41,20 +46,27 @@ impl OutputLock {
                 path: dir.to_owned(),
                 source,
             })?;
-        match flock(&file, FlockOperation::NonBlockingLockExclusive) {
-            Ok(()) => {}
-            Err(rustix::io::Errno::WOULDBLOCK) => {
-                let mut text = String::new();
-                let pid = file
-                    .read_to_string(&mut text)
-                    .ok()
-                    .and_then(|_| text.trim().parse().ok());
-                return Err(OutputError::Locked {
-                    path: dir.to_owned(),
-                    pid,
-                });
+        // A process that spawns a child while it has the lock file open (another thread of a
+        // test, a study launching its runs) lends the child a copy of the descriptor until the
+        // child's `exec` closes it, and the lock lives as long as any copy. So a lock that
+        // names this very process is only refused once it has outlived such a window.
+        let started = Instant::now();
+        loop {
+            match flock(&file, FlockOperation::NonBlockingLockExclusive) {
+                Ok(()) => break,
+                Err(rustix::io::Errno::WOULDBLOCK) => {
+                    let pid = holder(&mut file);
+                    if pid == Some(std::process::id()) && started.elapsed() < OWN_LOCK_WAIT {
+                        std::thread::sleep(Duration::from_millis(5));
+                        continue;
+                    }
+                    return Err(OutputError::Locked {
+                        path: dir.to_owned(),
+                        pid,
+                    });
+                }
+                Err(e) => return Err(OutputError::io("lock", &path, e.into())),
             }
-            Err(e) => return Err(OutputError::io("lock", &path, e.into())),
         }
         file.set_len(0)
             .and_then(|()| file.seek(SeekFrom::Start(0)))
@@ -67,4 +79,12 @@ impl OutputLock {
     pub fn path(&self) -> &Path {
         &self.path
     }
+}
+
+/// The process id written in the lock file, if it can be read.
+fn holder(file: &mut File) -> Option<u32> {
+    let mut text = String::new();
+    file.seek(SeekFrom::Start(0)).ok()?;
+    file.read_to_string(&mut text).ok()?;
+    text.trim().parse().ok()
 }
