@@ -128,9 +128,21 @@ const PAPER: &str = "cases/dam_break_paper.toml";
 const PAPER_TANK: [f64; 2] = [1.296, 0.972];
 const L0: f64 = 0.012;
 
-/// One of the paper's six variants to t = 1.0 s with the case's method (`extra` adds options);
-/// returns the RMS front error (as is, shifted) and the run's folder.
-fn variant_with(weight: &str, reduction: bool, extra: &[&str]) -> (f64, f64, PathBuf) {
+/// How deep a particle may end up in a wall at t = 1 s: half a spacing with the case's method.
+const WALL_DEPTH: f64 = 0.5 * L0;
+/// The paper's method leaves particles pressed about a spacing into a wall at t = 1 s (its
+/// pressure is mostly holes); within the wall's two layers, so not lost.
+const PAPER_METHOD_WALL_DEPTH: f64 = 2.0 * L0;
+
+/// One of the paper's six variants to t = 1.0 s with the case's method (`extra` adds options),
+/// no particle deeper than `wall_depth` into a wall at the end; returns the RMS front error (as
+/// is, shifted) and the run's folder.
+fn variant_with(
+    weight: &str,
+    reduction: bool,
+    extra: &[&str],
+    wall_depth: f64,
+) -> (f64, f64, PathBuf) {
     let name = format!(
         "{weight}{}{}",
         if reduction { "" } else { "-noreduction" },
@@ -143,14 +155,7 @@ fn variant_with(weight: &str, reduction: bool, extra: &[&str]) -> (f64, f64, Pat
     args.extend_from_slice(extra);
     let dir = run(&name, &args);
     assert_all_converged(&dir);
-    // The paper's method leaves particles pressed about a spacing into a wall at t = 1 s (its
-    // pressure is mostly holes); within the wall's two layers, so not lost.
-    let last = if extra.contains(&"paper") {
-        2.0 * L0
-    } else {
-        0.5 * L0
-    };
-    let deepest = assert_none_lost_to(&dir, &PAPER_TANK, 2.0 * L0, last);
+    let deepest = assert_none_lost_to(&dir, &PAPER_TANK, 2.0 * L0, wall_depth);
     println!("{name}: deepest into a wall {deepest:.4} m");
     let f = front(&dir);
     assert!((f.last().unwrap().0 - 1.0 * (2.0f64 * 9.81 / 0.324).sqrt()).abs() < 1e-6);
@@ -163,7 +168,7 @@ fn variant_with(weight: &str, reduction: bool, extra: &[&str]) -> (f64, f64, Pat
 }
 
 fn variant(weight: &str, reduction: bool) -> (f64, f64) {
-    let (rms, shifted, _) = variant_with(weight, reduction, &[]);
+    let (rms, shifted, _) = variant_with(weight, reduction, &[], WALL_DEPTH);
     (rms, shifted)
 }
 
@@ -181,7 +186,7 @@ fn probe_mean(dir: &Path, name: &str, from: f64, to: f64) -> f64 {
 
 #[test]
 fn paper_log_with_reduction_follows_martin_and_moyce() {
-    let (rms, shifted, dir) = variant_with("log", true, &[]);
+    let (rms, shifted, dir) = variant_with("log", true, &[], WALL_DEPTH);
     // The bound for the paper's own variant with the recommended configuration.
     assert!(rms <= 0.22, "RMS {rms}");
     assert!(shifted <= 0.30, "shifted RMS {shifted}");
@@ -215,7 +220,7 @@ fn paper_log_with_reduction_follows_martin_and_moyce() {
 
     // Independence of Δt: at C = 0.1 the upstream probe's mean over 0.1–0.3 s, while the
     // column drains, within 5% of that at C = 0.025.
-    let (_, _, c01) = variant_with("log", true, &["--set", "numerics.courant=0.1"]);
+    let (_, _, c01) = variant_with("log", true, &["--set", "numerics.courant=0.1"], WALL_DEPTH);
     let (m025, m01) = (
         probe_mean(&dir, "probe2", 0.1, 0.3),
         probe_mean(&c01, "probe2", 0.1, 0.3),
@@ -260,7 +265,12 @@ fn paper_kondo_koshizuka_without_reduction() {
 const PAPER_METHOD_FRONT: f64 = 0.8;
 
 fn paper_method(weight: &str, reduction: bool) {
-    let (rms, _, _) = variant_with(weight, reduction, &["--method", "paper"]);
+    let (rms, _, _) = variant_with(
+        weight,
+        reduction,
+        &["--method", "paper"],
+        PAPER_METHOD_WALL_DEPTH,
+    );
     assert!(rms <= PAPER_METHOD_FRONT, "{weight} {reduction}: {rms}");
 }
 
