@@ -232,49 +232,7 @@ pub(super) struct NumericsTable {
 }
 
 /// `[numerics.ppe]`: the source's default is the method's.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(default, deny_unknown_fields)]
-pub(super) struct PpeTable {
-    pub source: Option<Source>,
-    pub relaxation: f64,
-    pub compressibility: f64,
-    pub gamma: f64,
-    pub divergence_time: f64,
-    pub relaxation_time: f64,
-    pub clamp_negative: bool,
-    pub cluster_guard: bool,
-}
-
-impl Default for PpeTable {
-    fn default() -> Self {
-        let d = Ppe::default();
-        PpeTable {
-            source: None,
-            relaxation: d.relaxation,
-            compressibility: d.compressibility,
-            gamma: d.gamma,
-            divergence_time: d.divergence_time,
-            relaxation_time: d.relaxation_time,
-            clamp_negative: d.clamp_negative,
-            cluster_guard: d.cluster_guard,
-        }
-    }
-}
-
-impl From<Ppe> for PpeTable {
-    fn from(p: Ppe) -> Self {
-        PpeTable {
-            source: Some(p.source),
-            relaxation: p.relaxation,
-            compressibility: p.compressibility,
-            gamma: p.gamma,
-            divergence_time: p.divergence_time,
-            relaxation_time: p.relaxation_time,
-            clamp_negative: p.clamp_negative,
-            cluster_guard: p.cluster_guard,
-        }
-    }
-}
+pub(super) type PpeTable = Ppe<Option<Source>>;
 
 impl Default for NumericsTable {
     fn default() -> Self {
@@ -382,7 +340,7 @@ impl From<&Case> for CaseFile {
                     gradient: Some(n.radius.gradient),
                 },
                 collision: n.collision,
-                ppe: n.ppe.into(),
+                ppe: n.ppe.with_source(Some(n.ppe.source)),
                 method: n.method,
                 surface: Some(n.surface),
                 count_beta: n.count_beta,

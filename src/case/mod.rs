@@ -519,10 +519,18 @@ impl Method {
 }
 
 /// Options of the pressure Poisson equation: `[numerics.ppe]`.
+///
+/// `S` is the source: a [`Source`] once the case is resolved, and an `Option<Source>` as the
+/// case file gives it, where a missing source is the method's ([`Method`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Ppe {
+#[serde(
+    default,
+    deny_unknown_fields,
+    bound(deserialize = "S: Deserialize<'de>, Ppe<S>: Default")
+)]
+pub struct Ppe<S = Source> {
     /// Which source term.
-    pub source: Source,
+    pub source: S,
     /// Relaxation coefficient multiplying the density source (1 = off).
     pub relaxation: f64,
     /// Artificial compressibility α, 1/Pa: adds ρα/Δt² p_i to the equation (0 = off).
@@ -540,6 +548,22 @@ pub struct Ppe {
     pub cluster_guard: bool,
 }
 
+impl<S> Ppe<S> {
+    /// The same options with another source.
+    pub fn with_source<T>(self, source: T) -> Ppe<T> {
+        Ppe {
+            source,
+            relaxation: self.relaxation,
+            compressibility: self.compressibility,
+            gamma: self.gamma,
+            divergence_time: self.divergence_time,
+            relaxation_time: self.relaxation_time,
+            clamp_negative: self.clamp_negative,
+            cluster_guard: self.cluster_guard,
+        }
+    }
+}
+
 impl Default for Ppe {
     fn default() -> Self {
         Ppe {
@@ -552,6 +576,13 @@ impl Default for Ppe {
             clamp_negative: true,
             cluster_guard: true,
         }
+    }
+}
+
+/// The case file's defaults: no source (the method's), the rest as [`Ppe::default`].
+impl Default for Ppe<Option<Source>> {
+    fn default() -> Self {
+        Ppe::<Source>::default().with_source(None)
     }
 }
 
