@@ -158,3 +158,60 @@ fn neighbour_lists_do_not_depend_on_the_thread_count() {
         assert_eq!(many.of(i), one.of(i));
     }
 }
+
+// --------------------------------------------------------------------- the collision model
+
+/// A fluid particle falling through the centre of a square of four wall particles, 0.1 l0 above
+/// their plane and so l0 √0.51 ≈ 0.71 l0 from each, in one collision sweep of the 3D dam
+/// break's model: it collides with all four, each taking (1 + e) of its approach velocity
+/// along the line to it. With Koshizuka's 0.5 l0 for the fluid–wall pairs too (as before the
+/// wall distance), it would pass unhindered; the SPHERIC case lost a particle through its floor
+/// so.
+#[test]
+fn a_3d_wall_of_particles_is_closed_to_the_collision_model() {
+    use mps::case::{Case, Collision};
+    use mps::model::particles::{Kind, Particles};
+    use mps::model::Model;
+    use mps::step::StepState;
+    use nalgebra::Vector3;
+
+    let path = std::path::Path::new("cases/dam_break_3d.toml");
+    let case = Case::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+    assert_eq!(
+        case.numerics.collision.wall_distance,
+        Collision::wall_default(3)
+    );
+    let fall = |wall_distance: f64| {
+        let mut case = case.clone();
+        case.numerics.collision.wall_distance = wall_distance;
+        let m = Model::<3>::new(&case);
+        let l0 = m.l0;
+        let mut p = Particles::<3>::new();
+        p.push(Vector3::new(0.0, 0.1 * l0, 0.0), Kind::Fluid);
+        for (x, z) in [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)] {
+            p.push(Vector3::new(x * l0, 0.0, z * l0), Kind::Wall);
+        }
+        let neighbours = NeighbourList::build(&p.position, p.len(), 1.5 * l0).unwrap();
+        let mut s = StepState::<3> {
+            dt: 1e-4,
+            velocity: vec![Vector3::new(0.0, -1.0, 0.0); 1]
+                .into_iter()
+                .chain(std::iter::repeat(Vector3::zeros()).take(4))
+                .collect(),
+            position: p.position.clone(),
+            ..StepState::default()
+        };
+        mps::step::collision::collide(&p, &neighbours, &m, &mut s);
+        (s.velocity[0].y, s.collisions)
+    };
+    let (v, hits) = fall(Collision::wall_default(3));
+    let e = case.numerics.collision.restitution;
+    let ny2 = 0.01 / 0.51; // the square of the line's vertical component
+    let expected = -1.0 + 4.0 * (1.0 + e) * ny2;
+    assert!(
+        hits == 4 && (v - expected).abs() < 1e-12,
+        "{v} m/s after {hits} collisions"
+    );
+    let (v, hits) = fall(0.5);
+    assert!(v == -1.0 && hits == 0, "{v} {hits}");
+}

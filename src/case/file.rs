@@ -221,7 +221,7 @@ pub(super) struct NumericsTable {
     pub viscous_number: f64,
     pub neighbour_skin: f64,
     pub radius: RadiusTable,
-    pub collision: Collision,
+    pub collision: Collision<Option<f64>>,
     pub ppe: PpeTable,
     pub method: Method,
     pub surface: Option<SurfaceRule>,
@@ -246,7 +246,7 @@ impl Default for NumericsTable {
             viscous_number: 0.2,
             neighbour_skin: 0.25,
             radius: RadiusTable::default(),
-            collision: Collision::default(),
+            collision: Collision::<Option<f64>>::default(),
             ppe: PpeTable::default(),
             method: Method::default(),
             surface: None,
@@ -339,7 +339,9 @@ impl From<&Case> for CaseFile {
                     laplacian: Some(n.radius.laplacian),
                     gradient: Some(n.radius.gradient),
                 },
-                collision: n.collision,
+                collision: n
+                    .collision
+                    .with_wall_distance(Some(n.collision.wall_distance)),
                 ppe: n.ppe.with_source(Some(n.ppe.source)),
                 method: n.method,
                 surface: Some(n.surface),
@@ -773,7 +775,7 @@ impl CaseFile {
         let dimension = c.integer("case.dimension", dimension, 2..=3)?;
 
         let numerics = c.required("numerics", self.numerics, "a table with at least `l0`")?;
-        let numerics = numerics.validate(&c)?;
+        let numerics = numerics.validate(&c, dimension)?;
         let geometry = c.required("geometry", self.geometry, "a table with `tank` and `fluid`")?;
         let geometry = geometry.validate(&c, dimension, &numerics)?;
         let physics = self.physics.validate(&c, dimension)?;
@@ -992,7 +994,7 @@ fn check_parts(case: &Case, c: &Checker) -> Result<(), CaseError> {
 }
 
 impl NumericsTable {
-    fn validate(self, c: &Checker) -> Result<Numerics, CaseError> {
+    fn validate(self, c: &Checker, dimension: usize) -> Result<Numerics, CaseError> {
         let paper = Radii::paper(self.radius_reduction);
         let r = &self.radius;
         let radius = |key: &str, x: Option<f64>, default: f64| {
@@ -1032,6 +1034,12 @@ impl NumericsTable {
                 distance: c.number(
                     "numerics.collision.distance",
                     col.distance,
+                    &COLLISION_DISTANCE,
+                )?,
+                wall_distance: c.number(
+                    "numerics.collision.wall_distance",
+                    col.wall_distance
+                        .unwrap_or(Collision::wall_default(dimension)),
                     &COLLISION_DISTANCE,
                 )?,
                 restitution: c.number(

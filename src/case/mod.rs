@@ -365,15 +365,59 @@ impl Radii {
 
 /// Koshizuka's collision model: `[numerics.collision]`, each key defaulting to
 /// [`Collision::default`].
+///
+/// `W` is the fluid–wall distance: an `f64` once the case is resolved, and an `Option<f64>` as
+/// the case file gives it, where a missing one is [`Collision::wall_default`] of the dimension.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Collision {
+#[serde(
+    default,
+    deny_unknown_fields,
+    bound(deserialize = "W: Deserialize<'de>, Collision<W>: Default")
+)]
+pub struct Collision<W = f64> {
     /// Whether it runs.
     pub enabled: bool,
-    /// Pairs closer than this, in units of l0, and approaching, collide.
+    /// Two fluid particles closer than this, in units of l0, and approaching, collide.
     pub distance: f64,
+    /// A fluid particle closer than this to a wall or dummy particle, in units of l0, and
+    /// approaching it, collides with it.
+    pub wall_distance: W,
     /// Coefficient of restitution of the approach velocity.
     pub restitution: f64,
+}
+
+impl Collision {
+    /// The fluid–wall distance that closes a wall of particles on the square lattice, in l0:
+    /// in 2D the midpoint between two neighbouring wall particles is 0.5 l0 from both, so
+    /// Koshizuka's 0.5 closes the wall; in 3D the centre of a square of four is l0/√2 ≈ 0.71 l0
+    /// from each, and a particle that the pressure fails to hold (a wall flagged free
+    /// surface under a thin, fast sheet of water) passes through it without a collision. 0.75
+    /// closes it, and stays below the 1 l0 at which fluid rests on a wall.
+    ///
+    /// ```
+    /// use mps::case::Collision;
+    /// assert_eq!(Collision::wall_default(2), 0.5);
+    /// assert!(Collision::wall_default(3) > 0.5f64.sqrt() && Collision::wall_default(3) < 1.0);
+    /// ```
+    pub fn wall_default(dimension: usize) -> f64 {
+        if dimension == 3 {
+            0.75
+        } else {
+            0.5
+        }
+    }
+}
+
+impl<W> Collision<W> {
+    /// The same model with another fluid–wall distance.
+    pub fn with_wall_distance<T>(self, wall_distance: T) -> Collision<T> {
+        Collision {
+            enabled: self.enabled,
+            distance: self.distance,
+            wall_distance,
+            restitution: self.restitution,
+        }
+    }
 }
 
 impl Default for Collision {
@@ -381,8 +425,17 @@ impl Default for Collision {
         Collision {
             enabled: true,
             distance: 0.5,
+            wall_distance: 0.5,
             restitution: 0.2,
         }
+    }
+}
+
+/// The case file's defaults: the fluid–wall distance of the dimension, the rest as
+/// [`Collision::default`].
+impl Default for Collision<Option<f64>> {
+    fn default() -> Self {
+        Collision::<f64>::default().with_wall_distance(None)
     }
 }
 

@@ -76,6 +76,7 @@ impl<const D: usize> Model<D> {
             .max(n.radius.laplacian)
             .max(n.radius.gradient)
             .max(n.collision.distance)
+            .max(n.collision.wall_distance)
             .max(match n.surface {
                 SurfaceRule::NeighbourCount => n.radius.number_density + 0.1,
                 _ => 0.0,

@@ -1,6 +1,8 @@
 //! Stage (2), the collision model (Koshizuka et al.): two particles closer than α l0 (α = 0.5 by
-//! default) that approach each other exchange momentum along the line joining them, keeping a
-//! fraction e (the restitution, 0.2) of their approach velocity.
+//! default; for a fluid and a wall or dummy particle the case's wall distance, which closes the
+//! wall's lattice: [`crate::case::Collision::wall_default`]) that approach each other exchange
+//! momentum along the line joining them, keeping a fraction e (the restitution, 0.2) of their
+//! approach velocity.
 //!
 //! For a fluid pair of equal mass the change of particle i is
 //! Δu_i = (1 + e)/2 (v_ij · n_ij) n_ij, with v_ij = u_j − u_i and n_ij the unit vector from i
@@ -24,9 +26,12 @@ pub fn collide<const D: usize>(
     s: &mut StepState<D>,
 ) {
     let (velocity, position, dt) = (&mut s.velocity, &mut s.position, s.dt);
-    let dist = m.numerics.collision.distance * m.l0;
-    let d2 = dist * dist;
-    let e = m.numerics.collision.restitution;
+    let col = &m.numerics.collision;
+    let (fluid_d2, wall_d2) = (
+        (col.distance * m.l0).powi(2),
+        (col.wall_distance * m.l0).powi(2),
+    );
+    let e = col.restitution;
     let changes: Vec<(VecD<D>, usize)> = (0..p.n_owned)
         .into_par_iter()
         .map(|i| {
@@ -39,17 +44,14 @@ pub fn collide<const D: usize>(
                 let j = j as usize;
                 let r = position[j] - position[i];
                 let r2 = r.norm_squared();
-                if r2 >= d2 || r2 == 0.0 {
+                let fluid = p.kind[j] == Kind::Fluid;
+                if r2 >= if fluid { fluid_d2 } else { wall_d2 } || r2 == 0.0 {
                     continue;
                 }
                 let n = r / r2.sqrt();
                 let vn = (velocity[j] - velocity[i]).dot(&n);
                 if vn < 0.0 {
-                    let share = if p.kind[j] == Kind::Fluid {
-                        0.5 * (1.0 + e)
-                    } else {
-                        1.0 + e
-                    };
+                    let share = if fluid { 0.5 * (1.0 + e) } else { 1.0 + e };
                     du += n * (share * vn);
                     hits += 1;
                 }
