@@ -787,7 +787,8 @@ fn a_gauge_reads_the_height_of_the_water_on_its_line() {
          tank = [0.3, 0.3]\nfluid = [0.1, 0.2]\n[[geometry.parts]]\nkind = \"fluid\"\nshape = \
          \"box\"\norigin = [0.1, 0.0]\nsize = [0.1, 0.05]\n[[geometry.parts]]\nname = \"splash\"\n\
          kind = \"fluid\"\nshape = \"box\"\norigin = [0.0, 0.25]\nsize = [0.1, 0.02]\n\
-         [[gauges]]\nname = \"column\"\n\
+         [[geometry.parts]]\nname = \"jet\"\nkind = \"fluid\"\nshape = \"box\"\n\
+         origin = [0.2, 0.15]\nsize = [0.1, 0.02]\n[[gauges]]\nname = \"column\"\n\
          position = [0.05]\n[[gauges]]\nposition = [0.15]\n[[gauges]]\nposition = [0.25]\n",
     )
     .unwrap();
@@ -800,7 +801,7 @@ fn a_gauge_reads_the_height_of_the_water_on_its_line() {
         (h[0] - 0.2).abs() < 1e-12 && (h[1] - 0.05).abs() < 1e-12,
         "{h:?}"
     );
-    assert_eq!(h[2], 0.0, "no water on the third line");
+    assert_eq!(h[2], 0.0, "only water in the air on the third line");
     // Every other key is refused as for probes.
     let e = case_in(
         &d,

@@ -31,38 +31,48 @@ impl Gauges {
     /// The water height at each gauge, m: the top of the column of fluid particles whose
     /// centres are within l0 of the line horizontally, from the lowest of them up to the first
     /// gap of more than 2 l0 (its top particle's centre plus half a spacing, the face of its
-    /// cell); 0 where there are none. A splash flying above the column does not count, as it
-    /// does not for a wave gauge. Collective (a maximum over the ranks: under MPI each rank
-    /// measures the column among its own particles).
+    /// cell); 0 where there are none, and where the lowest stands more than 2 l0 above every
+    /// wall particle on the line: water falling through the air (a jet over an obstacle) is not
+    /// yet a column. A splash flying above the column does not count either, as neither does
+    /// for a wave gauge. Collective (a maximum over the ranks: under MPI each rank measures the
+    /// column among its own particles, on the walls it owns or sees in its halo).
     pub fn heights<const D: usize>(&self, sim: &mut Simulation<D>) -> Vec<f64> {
         let p = &sim.particles;
+        let l0 = self.l0;
+        // The horizontal axes: x, and z in 3D (y is up).
+        let on = |line: &[f64], i: usize| {
+            let r = &p.position[i];
+            let dx = r[0] - line[0];
+            let dz = if D == 3 { r[2] - line[1] } else { 0.0 };
+            dx * dx + dz * dz <= l0 * l0
+        };
         let local: Vec<f64> = self
             .lines
             .iter()
             .map(|line| {
                 let mut ys: Vec<f64> = (0..p.n_owned)
-                    .filter(|&i| p.kind[i] == Kind::Fluid)
-                    .filter(|&i| {
-                        let r = &p.position[i];
-                        // The horizontal axes: x, and z in 3D (y is up).
-                        let dx = r[0] - line[0];
-                        let dz = if D == 3 { r[2] - line[1] } else { 0.0 };
-                        dx * dx + dz * dz <= self.l0 * self.l0
-                    })
+                    .filter(|&i| p.kind[i] == Kind::Fluid && on(line, i))
                     .map(|i| p.position[i][1])
                     .collect();
                 ys.sort_by(f64::total_cmp);
                 let Some(&lowest) = ys.first() else {
                     return f64::NEG_INFINITY;
                 };
+                let stands = (0..p.len())
+                    .filter(|&i| p.kind[i] == Kind::Wall && on(line, i))
+                    .map(|i| lowest - p.position[i][1])
+                    .any(|gap| gap > 0.0 && gap <= 2.0 * l0);
+                if !stands {
+                    return f64::NEG_INFINITY;
+                }
                 let mut top = lowest;
                 for &y in &ys[1..] {
-                    if y - top > 2.0 * self.l0 {
+                    if y - top > 2.0 * l0 {
                         break;
                     }
                     top = y;
                 }
-                top + 0.5 * self.l0
+                top + 0.5 * l0
             })
             .collect();
         local
