@@ -1,19 +1,29 @@
 #!/usr/bin/env python3
-"""SPHERIC test 2: a run of cases/spheric_test2_3d.toml against MARIN's H2, and P1's impact.
+"""SPHERIC test 2: a run of cases/spheric_test2_3d.toml against MARIN's water heights, and P1.
 
-    python3 docs/spheric_test2/compare.py OUT_DIR
+    python3 docs/spheric_test2/compare.py OUT_DIR [--plot FILE.png]
 
-Reads OUT_DIR/gauges.csv and OUT_DIR/probes.csv (one row per step) and marin_h2.csv beside this
-script. Prints the RMS difference of H2 (the run's value at each 0.01 s of the experiment's
-series, linearly interpolated between steps, over the times both cover), and P1's arrival (the
-first time its pressure passes 500 Pa) and first peak (its largest value in the 0.1 s after
-the arrival, raw and averaged over 5 ms). Standard library only.
+Reads OUT_DIR/gauges.csv and OUT_DIR/probes.csv (one row per step) and marin_heights.csv beside
+this script. For each gauge H1-H4, prints the RMS difference (the run's value at each 0.01 s of
+the experiment's series, linearly interpolated between steps, over the times both cover), the
+same from the wave's arrival at that gauge (the experiment's first height above 5 mm), and the
+arrival times of both. Then P1's arrival (the first time its pressure passes 500 Pa) and first
+peak (its largest value in the 0.1 s after the arrival, raw and averaged over 5 ms).
+
+The numbers need the standard library only; --plot draws the four heights and P1 with
+matplotlib (the tests' venv has it: target/venv/bin/python).
 """
 
 import csv
 import math
 import os
 import sys
+
+GAUGES = ("H1", "H2", "H3", "H4")
+# A gauge counts the wave as arrived when the water passes this height, m (the experiment's
+# gauges read up to 0.9 mm at rest; 5 mm is well clear of that and of one MPS particle layer's
+# noise at the gauge).
+ARRIVAL = 0.005
 
 
 def columns(path):
@@ -38,43 +48,102 @@ def at(ts, ys, t):
     return (1 - w) * ys[lo] + w * ys[hi]
 
 
-def main(out):
-    here = os.path.dirname(os.path.abspath(__file__))
-    exp = columns(os.path.join(here, "marin_h2.csv"))
-    g = columns(os.path.join(out, "gauges.csv"))
-    p = columns(os.path.join(out, "probes.csv"))
-    end = g["time"][-1]
-    pairs = [(t, h) for t, h in zip(exp["time"], exp["H2"]) if t <= end]
-    sq = [(at(g["time"], g["H2"], t) - h) ** 2 for t, h in pairs]
-    print(f"run to t = {end:.3f} s; H2 compared at {len(pairs)} times, 0 to {pairs[-1][0]:.2f} s")
-    print(f"H2 RMS difference: {math.sqrt(sum(sq) / len(sq)):.4f} m")
-    late = [s for (t, _), s in zip(pairs, sq) if t >= 0.35]
-    if late:
-        print(f"H2 RMS difference from the wave's arrival (t >= 0.35 s): "
-              f"{math.sqrt(sum(late) / len(late)):.4f} m")
-    for t in (0.4, 0.5, 0.6, 0.8, 1.0, 1.2):
-        if t <= end and t <= pairs[-1][0]:
-            print(f"  H2 at {t:.1f} s: run {at(g['time'], g['H2'], t):.4f} m, "
-                  f"MARIN {at(exp['time'], exp['H2'], t):.4f} m")
+def rms(values):
+    return math.sqrt(sum(v * v for v in values) / len(values)) if values else float("nan")
+
+
+def arrival(ts, hs, rising):
+    """The first time the height passes ARRIVAL (rising) or drops below its start by it."""
+    h0 = hs[0]
+    for t, h in zip(ts, hs):
+        if (rising and h > ARRIVAL) or (not rising and h < h0 - ARRIVAL):
+            return t
+    return None
+
+
+def heights(exp, g, end):
+    print(f"run to t = {end:.3f} s")
+    print("| gauge | compared | RMS (m) | RMS from arrival (m) | arrival: run / MARIN (s) |")
+    print("| --- | --- | --- | --- | --- |")
+    for name in GAUGES:
+        if name not in g:
+            continue
+        pairs = [(t, h) for t, h in zip(exp["time"], exp[name]) if t <= end]
+        diff = [(t, at(g["time"], g[name], t) - h) for t, h in pairs]
+        # H4 stands in the reservoir: its wave is the level's fall.
+        rising = name != "H4"
+        te = arrival(exp["time"], exp[name], rising)
+        tr = arrival(g["time"], g[name], rising)
+        late = [d for t, d in diff if te is not None and t >= te]
+        fmt = lambda t: "-" if t is None else f"{t:.3f}"
+        print(f"| {name} | {len(pairs)} times, 0-{pairs[-1][0]:.2f} s | {rms([d for _, d in diff]):.4f} "
+              f"| {rms(late):.4f} | {fmt(tr)} / {fmt(te)} |")
+
+
+def p1(p):
     ts, p1 = p["time"], p["P1"]
-    arrival = next((t for t, x in zip(ts, p1) if x > 500.0), None)
-    if arrival is None:
+    first = next((t for t, x in zip(ts, p1) if x > 500.0), None)
+    if first is None:
         print("P1: no pressure above 500 Pa")
         return
-    window = [(t, x) for t, x in zip(ts, p1) if arrival <= t <= arrival + 0.1]
+    window = [(t, x) for t, x in zip(ts, p1) if first <= t <= first + 0.1]
     t_peak, peak = max(window, key=lambda tx: tx[1])
     # 5 ms running mean: MPS pressures jump from step to step.
     smooth = []
-    for k, (t, _) in enumerate(window):
+    for t, _ in window:
         near = [x for s, x in window if abs(s - t) <= 0.0025]
         smooth.append((t, sum(near) / len(near)))
     ts_peak, speak = max(smooth, key=lambda tx: tx[1])
-    print(f"P1 arrival (> 500 Pa): t = {arrival:.4f} s")
+    print(f"P1 arrival (> 500 Pa): t = {first:.4f} s")
     print(f"P1 first peak (0.1 s after arrival): {peak:.0f} Pa at {t_peak:.4f} s raw; "
           f"{speak:.0f} Pa at {ts_peak:.4f} s over 5 ms")
 
 
-if __name__ == "__main__":
-    if len(sys.argv) != 2:
+def plot(exp, g, p, end, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(5, 1, figsize=(7, 11), sharex=True)
+    for ax, name in zip(axes, GAUGES):
+        te = [t for t in exp["time"] if t <= max(end, 2.0)]
+        ax.plot(te, exp[name][: len(te)], "k-", lw=1, label="MARIN")
+        if name in g:
+            ax.plot(g["time"], g[name], "C0-", lw=1, label="mps")
+        ax.set_ylabel(f"{name} (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right")
+    # P1 per step (grey) and over 5 ms (blue): MPS pressures jump from step to step.
+    ts, x = p["time"], p["P1"]
+    axes[4].plot(ts, [v / 1e3 for v in x], color="0.7", lw=0.5, label="per step")
+    dt = (ts[-1] - ts[0]) / max(len(ts) - 1, 1)
+    k = max(int(0.0025 / dt), 1)
+    mean = [sum(x[max(i - k, 0) : i + k + 1]) / len(x[max(i - k, 0) : i + k + 1]) for i in range(len(x))]
+    axes[4].plot(ts, [v / 1e3 for v in mean], "C0-", lw=1, label="5 ms mean")
+    axes[4].set_ylabel("P1 (kPa)")
+    axes[4].set_xlabel("t (s)")
+    axes[4].legend(loc="upper right")
+    axes[4].grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
+def main(argv):
+    if len(argv) not in (2, 4) or (len(argv) == 4 and argv[2] != "--plot"):
         sys.exit(__doc__)
-    main(sys.argv[1])
+    out = argv[1]
+    here = os.path.dirname(os.path.abspath(__file__))
+    exp = columns(os.path.join(here, "marin_heights.csv"))
+    g = columns(os.path.join(out, "gauges.csv"))
+    p = columns(os.path.join(out, "probes.csv"))
+    end = g["time"][-1]
+    heights(exp, g, end)
+    p1(p)
+    if len(argv) == 4:
+        plot(exp, g, p, end, argv[3])
+
+
+if __name__ == "__main__":
+    main(sys.argv)
