@@ -687,31 +687,44 @@ fn output_dir_is_created_and_guarded() {
 /// taken right after another was refused here (CI failed on it once).
 #[test]
 fn lock_is_not_refused_while_another_thread_spawns_children() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::Arc;
     let root = tmp();
     let dir = root.path().join("out");
     fs::create_dir(&dir).unwrap();
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (stop, spawned) = (
+        Arc::new(AtomicBool::new(false)),
+        Arc::new(AtomicUsize::new(0)),
+    );
     let spawner = {
-        let stop = stop.clone();
+        let (stop, spawned) = (stop.clone(), spawned.clone());
         std::thread::spawn(move || {
-            let mut n = 0;
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            while !stop.load(Ordering::Relaxed) {
                 Command::new("true").status().unwrap();
-                n += 1;
+                spawned.fetch_add(1, Ordering::Relaxed);
             }
-            n
         })
     };
-    let mut refused = 0;
-    for _ in 0..2000 {
+    // Locks are taken until 200 children have run beside them (however slow the machine
+    // spawns), at least 2,000 of them, and for at most a minute.
+    let start = std::time::Instant::now();
+    let (mut taken, mut refused) = (0, 0);
+    while (taken < 2000 || spawned.load(Ordering::Relaxed) < 200)
+        && start.elapsed() < std::time::Duration::from_secs(60)
+    {
+        taken += 1;
         if OutputLock::acquire(&dir).is_err() {
             refused += 1;
         }
     }
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    let spawned = spawner.join().unwrap();
-    assert!(spawned > 10, "only {spawned} children ran beside the locks");
-    assert_eq!(refused, 0, "{refused} of 2000 locks refused");
+    stop.store(true, Ordering::Relaxed);
+    spawner.join().unwrap();
+    let spawned = spawned.load(Ordering::Relaxed);
+    assert!(
+        spawned >= 200,
+        "only {spawned} children ran beside the locks"
+    );
+    assert_eq!(refused, 0, "{refused} of {taken} locks refused");
 }
 
 #[test]
