@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """SPHERIC test 2: a run of cases/spheric_test2_3d.toml against MARIN's water heights, and P1.
 
-    python3 docs/spheric_test2/compare.py OUT_DIR [--plot FILE.png]
+    python3 docs/spheric_test2/compare.py OUT_DIR
 
 Reads OUT_DIR/gauges.csv and OUT_DIR/probes.csv (one row per step) and marin_heights.csv beside
 this script. For each gauge H1-H4, prints the RMS difference (the run's value at each 0.01 s of
@@ -10,8 +10,7 @@ same from the wave's arrival at that gauge (the experiment's first height above 
 arrival times of both. Then P1's arrival (the first time its pressure passes 500 Pa) and first
 peak (its largest value in the 0.1 s after the arrival, raw and averaged over 5 ms).
 
-The numbers need the standard library only; --plot draws the four heights and P1 with
-matplotlib (the tests' venv has it: target/venv/bin/python).
+Standard library only. heights_from_frames.py beside it draws the heights and P1.
 """
 
 import csv
@@ -99,39 +98,8 @@ def p1(p):
           f"{speak:.0f} Pa at {ts_peak:.4f} s over 5 ms")
 
 
-def plot(exp, g, p, end, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(5, 1, figsize=(7, 11), sharex=True)
-    for ax, name in zip(axes, GAUGES):
-        te = [t for t in exp["time"] if t <= max(end, 2.0)]
-        ax.plot(te, exp[name][: len(te)], "k-", lw=1, label="MARIN")
-        if name in g:
-            ax.plot(g["time"], g[name], "C0-", lw=1, label="mps")
-        ax.set_ylabel(f"{name} (m)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right")
-    # P1 per step (grey) and over 5 ms (blue): MPS pressures jump from step to step.
-    ts, x = p["time"], p["P1"]
-    axes[4].plot(ts, [v / 1e3 for v in x], color="0.7", lw=0.5, label="per step")
-    dt = (ts[-1] - ts[0]) / max(len(ts) - 1, 1)
-    k = max(int(0.0025 / dt), 1)
-    mean = [sum(x[max(i - k, 0) : i + k + 1]) / len(x[max(i - k, 0) : i + k + 1]) for i in range(len(x))]
-    axes[4].plot(ts, [v / 1e3 for v in mean], "C0-", lw=1, label="5 ms mean")
-    axes[4].set_ylabel("P1 (kPa)")
-    axes[4].set_xlabel("t (s)")
-    axes[4].legend(loc="upper right")
-    axes[4].grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    print(f"wrote {path}")
-
-
 def main(argv):
-    if len(argv) not in (2, 4) or (len(argv) == 4 and argv[2] != "--plot"):
+    if len(argv) != 2:
         sys.exit(__doc__)
     out = argv[1]
     here = os.path.dirname(os.path.abspath(__file__))
@@ -141,8 +109,6 @@ def main(argv):
     end = g["time"][-1]
     heights(exp, g, end)
     p1(p)
-    if len(argv) == 4:
-        plot(exp, g, p, end, argv[3])
 
 
 if __name__ == "__main__":
