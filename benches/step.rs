@@ -58,7 +58,7 @@ fn bench<const D: usize>(
 ) -> Option<(usize, f64)> {
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
         // The slabs along x, the tank's longest axis.
-        Box::new(Decomposition::new(0, Model::<D>::new(case).search_radius))
+        Box::new(Decomposition::new(0, &Model::<D>::new(case)))
     } else {
         Box::new(Serial)
     };
@@ -95,6 +95,7 @@ fn bench<const D: usize>(
         .entries()
         .map(|(_, s)| s)
         .chain([owned as f64, rss_bytes()])
+        .chain([Kind::Fluid, Kind::Wall, Kind::Dummy].map(|k| sim.particles.count(k) as f64))
         .collect();
     let all = sim.exchange().gather_f64(&mine);
     if rank != 0 {
@@ -109,7 +110,7 @@ fn bench<const D: usize>(
         rss_bytes() / owned.max(1) as f64
     );
     let names: Vec<&str> = sim.timers.entries().map(|(k, _)| k).collect();
-    for (r, row) in all.chunks(names.len() + 2).enumerate() {
+    for (r, row) in all.chunks(names.len() + 5).enumerate() {
         let total: f64 = row[..names.len()].iter().sum();
         let shares: Vec<String> = names
             .iter()
@@ -124,8 +125,11 @@ fn bench<const D: usize>(
             })
             .collect();
         println!(
-            "  rank {r} ({:.0} particles): per step {}",
+            "  rank {r} ({:.0} particles: {:.0} fluid, {:.0} wall, {:.0} dummy): per step {}",
             row[names.len()],
+            row[names.len() + 2],
+            row[names.len() + 3],
+            row[names.len() + 4],
             shares.join(", ")
         );
     }
@@ -167,7 +171,8 @@ fn sweep(petsc: &Petsc) {
 }
 
 /// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
-/// BoomerAMG at every count, its preconditioner rebuilt every step and kept for up to 10.
+/// BoomerAMG at every count: its preconditioner rebuilt every step, kept for up to 10, and kept
+/// with HMIS coarsening.
 fn scaling() {
     let ranks = std::env::var("MPS_BENCH_RANKS").unwrap_or_else(|_| "1,2".into());
     let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "2d,3d".into());
@@ -175,10 +180,14 @@ fn scaling() {
         .split(',')
         .filter(|c| *c != "paper" && *c != "sweep")
         .collect();
-    // BoomerAMG set up every step, and kept for up to 10 (its set-up scales worst).
+    // BoomerAMG set up every step, and kept for up to 10 (its set-up scales worst); and kept,
+    // with the coarsening that docs/scaling.md recommends for many ranks (the fastest in 3D).
     let solvers = [
         "-ksp_type cg -pc_type hypre",
         "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
+        "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10 \
+         -pc_hypre_boomeramg_coarsen_type HMIS -pc_hypre_boomeramg_interp_type ext+i \
+         -pc_hypre_boomeramg_P_max 4 -pc_hypre_boomeramg_agg_nl 1",
     ];
     let runs = cases
         .iter()

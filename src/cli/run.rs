@@ -141,10 +141,7 @@ fn exchange<const D: usize>(petsc: &Petsc, case: &Case) -> Box<dyn Exchange<D>> 
     }
     let tank = &mps::model::geometry::extent(case);
     let axis = (0..D).fold(0, |a, d| if tank[d] > tank[a] { d } else { a });
-    Box::new(Decomposition::new(
-        axis,
-        Model::<D>::new(case).search_radius,
-    ))
+    Box::new(Decomposition::new(axis, &Model::<D>::new(case)))
 }
 
 /// `r` on every rank: an error of one (rank 0's, preparing the folder, say) stops all.

@@ -32,11 +32,16 @@
 //!
 //! # Work and balance
 //!
-//! A particle's work is 1 for a fluid particle, [`WALL_WORK`] for a wall particle and
-//! [`DUMMY_WORK`] for a dummy one (a fluid particle has the long neighbour list, the explicit
-//! part and a PPE row; a wall particle a short list and a row; a dummy one only its place in the
-//! cell grid). The slabs are cut to equal work ([`slabs::balanced_cuts`]) at the start, and again
-//! whenever the largest rank's work exceeds the mean by more than [`REBALANCE`].
+//! A particle's work ([`Work`]) follows what the step does with it. A fluid particle is
+//! searched out to the viscous radius r_f and runs the explicit part; a wall particle is
+//! searched only out to the pressure radius r_p; both have a PPE row, which costs alike for
+//! both; a dummy particle only takes its place in the cell grid. Pair work grows with the
+//! searched volume, so a wall particle counts (r_p/r_f)^D of a fluid one. Fixed weights that
+//! ignore the radii overweight the walls in 3D, where the lists are long: a rank with much
+//! wall then gets too little fluid, its neighbours too much, and it waits for them in every
+//! stage and in every iteration of the solve (docs/performance.md has the figures). The slabs
+//! are cut to equal work ([`slabs::balanced_cuts`]) at the start, and again whenever the
+//! largest rank's work exceeds the mean by more than [`REBALANCE`].
 
 pub mod slabs;
 
@@ -47,22 +52,55 @@ use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
 
 use crate::model::particles::{Kind, Particles, VecD};
+use crate::model::Model;
 use crate::step::exchange::Exchange;
 use crate::step::sparse::Index;
 
-/// The work of a wall particle, relative to a fluid particle's.
-pub const WALL_WORK: f64 = 0.4;
-/// The work of a dummy particle, relative to a fluid particle's.
-pub const DUMMY_WORK: f64 = 0.1;
+/// The work of a dummy particle, relative to a fluid particle's: its place in the cell grid.
+pub const DUMMY_WORK: f64 = 0.02;
 /// The imbalance (largest work over the mean, less 1) beyond which the slabs are cut anew.
 pub const REBALANCE: f64 = 0.1;
 
-/// The work of a particle of `kind`.
-pub fn work(kind: Kind) -> f64 {
-    match kind {
-        Kind::Fluid => 1.0,
-        Kind::Wall => WALL_WORK,
-        Kind::Dummy => DUMMY_WORK,
+/// The work of a particle of each kind, relative to a fluid particle's (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Work {
+    /// A wall particle's.
+    pub wall: f64,
+    /// A dummy particle's.
+    pub dummy: f64,
+}
+
+impl Work {
+    /// The work of each kind for `model`'s radii: a wall particle's is s = (r_p/r_f)^D, the
+    /// share of a fluid particle's neighbour list that its own list is.
+    ///
+    /// ```
+    /// use mps::case::Case;
+    /// use mps::domain::Work;
+    /// use mps::model::Model;
+    /// let case = Case::from_file("cases/dam_break_3d.toml".as_ref()).unwrap();
+    /// let model = Model::<3>::new(&case);
+    /// let w = Work::of(&model);
+    /// // r_f = 4 l0 (viscosity); r_p = 2.35 l0: the neighbour-count rule's 2.1 l0 and the skin.
+    /// assert!((model.pressure_search_radius / model.l0 - 2.35).abs() < 1e-12);
+    /// assert!((w.wall - (2.35f64 / 4.0).powi(3)).abs() < 1e-12);
+    /// assert!(w.dummy < w.wall && w.wall < 1.0);
+    /// ```
+    pub fn of<const D: usize>(model: &Model<D>) -> Work {
+        let fluid_radius = model.viscous.re.max(model.pressure_search_radius);
+        Work {
+            wall: (model.pressure_search_radius / fluid_radius).powi(D as i32),
+            dummy: DUMMY_WORK,
+        }
+    }
+
+    /// The work of a particle of `kind`.
+    pub fn of_kind(&self, kind: Kind) -> f64 {
+        match kind {
+            Kind::Fluid => 1.0,
+            Kind::Wall => self.wall,
+            Kind::Dummy => self.dummy,
+        }
     }
 }
 
@@ -75,6 +113,8 @@ pub struct Decomposition {
     axis: usize,
     /// The search radius R, m: the halo's width.
     halo_width: f64,
+    /// The work of each kind of particle.
+    work: Work,
     /// `size − 1` cuts along the axis (see [`slabs`]).
     cuts: Vec<f64>,
     /// The owned particles each rank gets as its halo, by index.
@@ -113,9 +153,10 @@ fn displacements(counts: &[i32]) -> Vec<i32> {
 }
 
 impl Decomposition {
-    /// The decomposition over the ranks of MPI_COMM_WORLD (MPI must be initialised, by
-    /// PETSc), in slabs along `axis`, with a halo `halo_width` wide.
-    pub fn new(axis: usize, halo_width: f64) -> Decomposition {
+    /// The decomposition of a run of `model` over the ranks of MPI_COMM_WORLD (MPI must be
+    /// initialised, by PETSc), in slabs along `axis`, with a halo as wide as the model's
+    /// search radius.
+    pub fn new<const D: usize>(axis: usize, model: &Model<D>) -> Decomposition {
         let world = SimpleCommunicator::world();
         let (rank, size) = (world.rank() as usize, world.size() as usize);
         Decomposition {
@@ -123,7 +164,8 @@ impl Decomposition {
             rank,
             size,
             axis,
-            halo_width,
+            halo_width: model.search_radius,
+            work: Work::of(model),
             cuts: vec![f64::INFINITY; size.saturating_sub(1)],
             send: vec![Vec::new(); size],
             recv: vec![0; size],
@@ -192,7 +234,10 @@ impl Decomposition {
 
     /// The work of every rank.
     fn works<const D: usize>(&self, p: &Particles<D>) -> Vec<f64> {
-        let mine: f64 = p.kind[..p.n_owned].iter().map(|&k| work(k)).sum();
+        let mine: f64 = p.kind[..p.n_owned]
+            .iter()
+            .map(|&k| self.work.of_kind(k))
+            .sum();
         let mut all = vec![0.0; self.size];
         self.world.all_gather_into(&mine, &mut all[..]);
         all
@@ -203,7 +248,7 @@ impl Decomposition {
     fn points<const D: usize>(&self, p: &Particles<D>) -> (Vec<(f64, f64)>, (f64, f64)) {
         let a = self.axis;
         let points: Vec<(f64, f64)> = (0..p.n_owned)
-            .map(|i| (p.position[i][a], work(p.kind[i])))
+            .map(|i| (p.position[i][a], self.work.of_kind(p.kind[i])))
             .collect();
         let extent = extent(points.iter().map(|x| x.0));
         (points, extent)
