@@ -49,14 +49,61 @@ pub struct Matrix<'p> {
     _not_send: PhantomData<*const ()>,
 }
 
-/// The CSR arrays of a matrix that PETSc works on in place (`MatCreateSeqAIJWithArrays`), and
-/// may write to. They are only owned here: no method, field access or trait gives them out,
-/// so no Rust code can read or write them while PETSc holds pointers into them, and they are
-/// freed only when the last matrix or KSP holding them is gone.
+/// The CSR arrays of a matrix that PETSc works on in place (`MatCreateSeqAIJWithArrays`, or
+/// `MatCreateMPIAIJWithSplitArrays` with a diagonal and an off-diagonal block), and may write
+/// to. They are only owned here: no method, field access or trait gives them out, so no Rust
+/// code can read or write them while PETSc holds pointers into them, and they are freed only
+/// when the last matrix or KSP holding them is gone.
 pub(crate) struct InPlaceArrays {
-    _row_ptr: Vec<Index>,
-    _col: Vec<Index>,
-    _val: Vec<f64>,
+    _blocks: Vec<CsrArrays>,
+}
+
+/// One block's row offsets, columns and values.
+struct CsrArrays {
+    row_ptr: Vec<Index>,
+    col: Vec<Index>,
+    val: Vec<f64>,
+}
+
+impl CsrArrays {
+    /// This rank's rows split into the block of its own columns `own` (numbered from
+    /// `own.start`) and the block of the others (global numbers), each row in the order given.
+    fn split(csr: &CsrMatrix, own: Range<usize>) -> (CsrArrays, CsrArrays) {
+        let n = csr.n_rows();
+        let inside = csr
+            .col
+            .iter()
+            .filter(|&&c| own.contains(&(c as usize)))
+            .count();
+        let mut d = CsrArrays::with_capacity(n, inside);
+        let mut o = CsrArrays::with_capacity(n, csr.col.len() - inside);
+        let first = own.start as Index;
+        for r in 0..n {
+            for k in csr.row_ptr[r] as usize..csr.row_ptr[r + 1] as usize {
+                let (c, v) = (csr.col[k], csr.val[k]);
+                if own.contains(&(c as usize)) {
+                    d.col.push(c - first);
+                    d.val.push(v);
+                } else {
+                    o.col.push(c);
+                    o.val.push(v);
+                }
+            }
+            d.row_ptr.push(d.col.len() as Index);
+            o.row_ptr.push(o.col.len() as Index);
+        }
+        (d, o)
+    }
+
+    fn with_capacity(rows: usize, entries: usize) -> CsrArrays {
+        let mut row_ptr = Vec::with_capacity(rows + 1);
+        row_ptr.push(0);
+        CsrArrays {
+            row_ptr,
+            col: Vec::with_capacity(entries),
+            val: Vec::with_capacity(entries),
+        }
+    }
 }
 
 fn to_int(what: &'static str, value: usize) -> Result<ffi::PetscInt, PetscError> {
@@ -136,11 +183,13 @@ impl<'p> Matrix<'p> {
         Ok(m)
     }
 
-    /// As [`Matrix::from_csr`], but taking the CSR arrays: on one rank, for a block of every row
-    /// (`first_row` 0 and `global_rows` the block's rows) with the columns of every row in
-    /// increasing order, PETSc uses them in place (`MatCreateSeqAIJWithArrays`), which saves the
-    /// row-by-row insertion of `MatSeqAIJSetPreallocationCSR` (most of the cost of a new matrix
-    /// each time step). Otherwise the entries are copied as by `from_csr`.
+    /// As [`Matrix::from_csr`], but taking the CSR arrays, which PETSc then uses in place when
+    /// the columns of every row are in increasing order: on one rank, for a block of every row
+    /// (`first_row` 0 and `global_rows` the block's rows), as they are
+    /// (`MatCreateSeqAIJWithArrays`); under MPI, split into this rank's diagonal and
+    /// off-diagonal blocks (`MatCreateMPIAIJWithSplitArrays`, when every rank's rows are in
+    /// order). That saves the row-by-row insertion of `Mat*AIJSetPreallocationCSR`, most of the
+    /// cost of a new matrix each time step. Otherwise the entries are copied as by `from_csr`.
     ///
     /// ```
     /// use mps::petsc::{Matrix, Petsc, Vector};
@@ -174,7 +223,14 @@ impl<'p> Matrix<'p> {
         // `global_rows`, and the matrix made here is n x n with n the rows held, so a block of
         // fewer rows than `global_rows` would let PETSc read past the end of x.
         let whole = csr.first_row == 0 && csr.n_rows() == csr.global_rows;
-        if petsc.size() != 1 || !whole || csr.n_rows() == 0 || !sorted {
+        if petsc.size() != 1 {
+            // Every rank takes the same path: both are collective.
+            if petsc.all(sorted)? {
+                return Self::from_split_csr(csr);
+            }
+            return Self::from_csr(petsc, &csr);
+        }
+        if !whole || csr.n_rows() == 0 || !sorted {
             return Self::from_csr(petsc, &csr);
         }
         let n = to_int("rows", csr.n_rows())?;
@@ -189,9 +245,7 @@ impl<'p> Matrix<'p> {
         // below does not move their heap buffers.
         let (i, j, a) = (row_ptr.as_mut_ptr(), col.as_mut_ptr(), val.as_mut_ptr());
         let storage = Rc::new(InPlaceArrays {
-            _row_ptr: row_ptr,
-            _col: col,
-            _val: val,
+            _blocks: vec![CsrArrays { row_ptr, col, val }],
         });
         let mut raw: ffi::Mat = std::ptr::null_mut();
         // SAFETY: one rank, so the communicator is a single process; the matrix is n x n with
@@ -208,6 +262,66 @@ impl<'p> Matrix<'p> {
             _petsc: PhantomData,
             _not_send: PhantomData,
         })
+    }
+
+    /// [`Matrix::from_csr_owned`] under MPI: this rank's rows, validated, with the columns of
+    /// every row in increasing order, split into the diagonal block (the columns of its own
+    /// rows) and the off-diagonal one, which PETSc takes in place
+    /// (`MatCreateMPIAIJWithSplitArrays`) instead of inserting the entries row by row.
+    ///
+    /// Collective: every rank calls it.
+    fn from_split_csr(csr: CsrMatrix) -> Result<Matrix<'p>, PetscError> {
+        let n = to_int("local rows", csr.n_rows())?;
+        let global = to_int("global rows", csr.global_rows)?;
+        let own = csr.first_row..csr.first_row + csr.n_rows();
+        let (mut d, mut o) = CsrArrays::split(&csr, own.clone());
+        drop(csr);
+        let mut raw: ffi::Mat = std::ptr::null_mut();
+        // SAFETY: `validate` checked the CSR (row offsets within the entries, every column in
+        // 0..global_rows), and the split keeps that: the diagonal block's columns lie in
+        // 0..n, the off-diagonal block's in 0..global; both have n + 1 offsets from 0 and, as
+        // the rows they come from, increasing columns in each row. The arrays live, unreachable
+        // from Rust, in `storage` as long as the matrix and every KSP that holds it; PETSc
+        // renumbers the off-diagonal columns in place, which no Rust code reads again. If this
+        // rank's rows are not the ones PETSc's layout gives it, the matrix is refused below.
+        let rc = unsafe {
+            ffi::MatCreateMPIAIJWithSplitArrays(
+                comm_world(),
+                n,
+                n,
+                global,
+                global,
+                d.row_ptr.as_mut_ptr(),
+                d.col.as_mut_ptr(),
+                d.val.as_mut_ptr(),
+                o.row_ptr.as_mut_ptr(),
+                o.col.as_mut_ptr(),
+                o.val.as_mut_ptr(),
+                &mut raw,
+            )
+        };
+        // Owned by the matrix before the error is looked at: a partly built one is destroyed
+        // before its arrays are freed.
+        let mut m = Matrix {
+            raw,
+            rows: 0..0,
+            global_rows: global as usize,
+            storage: Some(Rc::new(InPlaceArrays {
+                _blocks: vec![d, o],
+            })),
+            _petsc: PhantomData,
+            _not_send: PhantomData,
+        };
+        check(rc)?;
+        m.rows = m.ownership_range()?;
+        if m.rows != own {
+            return Err(PetscError::InvalidMatrix(format!(
+                "this rank's CSR block holds rows {}..{} but PETSc gives it rows {}..{} \
+                 (blocks must tile the rows in rank order)",
+                own.start, own.end, m.rows.start, m.rows.end
+            )));
+        }
+        Ok(m)
     }
 
     fn ownership_range(&self) -> Result<Range<usize>, PetscError> {
