@@ -283,6 +283,9 @@ fn every_preconditioner_survives_the_changing_matrix_of_a_run() {
         "-ksp_type cg -pc_type ml",
         "-ksp_type cg -pc_type jacobi",
         "-ksp_type gmres -pc_type ilu",
+        // A direct solve: PETSc refuses preonly with a nonzero initial guess.
+        "-ksp_type preonly -pc_type lu",
+        "-ksp_type preonly -pc_type cholesky -pc_factor_mat_solver_type cholmod",
     ] {
         let out = base.join(opts.replace([' ', '-'], "_"));
         let _ = std::fs::remove_dir_all(&out);

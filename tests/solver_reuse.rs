@@ -146,3 +146,37 @@ fn bad_reuse_options_are_refused_with_their_name() {
         assert!(!t.contains("panicked"), "{t}");
     }
 }
+
+#[test]
+fn a_direct_solve_with_a_kept_factor_is_refused_before_anything_is_written() {
+    let dir = fresh_dir("reuse", "preonly");
+    let case = case(&dir);
+    let out = dir.join("out");
+    let o = mps(&[
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "-ksp_type",
+        "preonly",
+        "-pc_type",
+        "lu",
+        REUSE,
+        "10",
+    ]);
+    let err = text(&o);
+    assert!(!o.status.success(), "{err}");
+    for word in ["mps_pc_reuse_steps", "10", "preonly", "cg"] {
+        assert!(err.contains(word), "{word} missing from: {err}");
+    }
+    assert!(!out.join("steps.csv").exists(), "{err}");
+    // Without reuse the same direct solve runs.
+    run(
+        &case,
+        &out,
+        &["--max-steps", "5", "-ksp_type", "preonly", "-pc_type", "lu"],
+    );
+    let (_, rows) = csv(&out.join("steps.csv"));
+    assert_eq!(rows.len(), 5, "{rows:?}");
+}

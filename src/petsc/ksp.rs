@@ -183,7 +183,8 @@ impl<'p> Ksp<'p> {
     }
 
     /// Solves A x = b. With `initial_guess_nonzero`, iterates from the current `x` (a warm
-    /// start, e.g. last step's pressure); otherwise from zero. A solve that diverges is *not*
+    /// start, e.g. last step's pressure), except with `-ksp_type preonly`; otherwise from
+    /// zero. A solve that diverges is *not*
     /// an error: check `reason.converged()`. Collective.
     pub fn solve(
         &mut self,
@@ -191,7 +192,8 @@ impl<'p> Ksp<'p> {
         x: &mut Vector<'_>,
         initial_guess_nonzero: bool,
     ) -> Result<SolveInfo, PetscError> {
-        let flag = if initial_guess_nonzero {
+        // `preonly` (one application of the preconditioner: a direct solve) takes no guess.
+        let flag = if initial_guess_nonzero && self.type_name()? != "preonly" {
             ffi::PetscBool::PETSC_TRUE
         } else {
             ffi::PetscBool::PETSC_FALSE

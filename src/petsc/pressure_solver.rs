@@ -161,11 +161,25 @@ pub fn check_parallel(petsc: &Petsc, pc_type: &str) -> Result<(), String> {
 impl<'p> PetscPressureSolver<'p> {
     /// A KSP configured from the options database (call [`set_default_options`] first to fill
     /// in the defaults).
+    ///
+    /// `-ksp_type preonly` applies the preconditioner once, with no iteration to make up for
+    /// an older one: with it, `-mps_pc_reuse_steps` above 1 is refused.
     pub fn new(petsc: &'p Petsc) -> Result<Self, PetscError> {
+        let ksp = Ksp::new(petsc)?;
+        let reuse = PcReuse::from_options(petsc)?;
+        if reuse.max_age > 1 && ksp.type_name()? == "preonly" {
+            return Err(PetscError::BadOption {
+                option: "mps_pc_reuse_steps",
+                value: reuse.max_age.to_string(),
+                allowed: "0 or 1 with -ksp_type preonly, which solves with the factor as it is \
+                          (an older one would give a wrong pressure); use an iterative \
+                          -ksp_type such as cg to keep a preconditioner",
+            });
+        }
         Ok(PetscPressureSolver {
             petsc,
-            ksp: Ksp::new(petsc)?,
-            reuse: PcReuse::from_options(petsc)?,
+            ksp,
+            reuse,
             age: None,
             fresh_iterations: 0,
             last_iterations: 0,
