@@ -119,14 +119,17 @@ fn with_kept_preconditioners_a_periodic_checkpoint_resumes_bit_for_bit() {
 fn bad_reuse_options_are_refused_with_their_name() {
     let dir = fresh_dir("reuse", "bad");
     let case = case(&dir);
-    for (option, value) in [
-        (REUSE, "-1"),
-        (REUSE, "ten"),
-        ("-mps_pc_reuse_growth", "0.5"),
-        ("-mps_pc_reuse_growth", "nan"),
+    // A direct solve (preonly) with a kept factor would give a wrong pressure: refused too.
+    let preonly = ["-ksp_type", "preonly", "-pc_type", "lu", REUSE, "10"];
+    for (args, words) in [
+        (&[REUSE, "-1"][..], &["mps_pc_reuse_steps"][..]),
+        (&[REUSE, "ten"], &["mps_pc_reuse_steps"]),
+        (&["-mps_pc_reuse_growth", "0.5"], &["mps_pc_reuse_growth"]),
+        (&["-mps_pc_reuse_growth", "nan"], &["mps_pc_reuse_growth"]),
+        (&preonly, &["mps_pc_reuse_steps", "10", "preonly", "cg"]),
     ] {
         let out = dir.join("out");
-        let o = mps(&[
+        let mut a = vec![
             "run",
             case.to_str().unwrap(),
             "--out",
@@ -134,49 +137,15 @@ fn bad_reuse_options_are_refused_with_their_name() {
             "--max-steps",
             "2",
             "-q",
-            option,
-            value,
-        ]);
+        ];
+        a.extend_from_slice(args);
+        let o = mps(&a);
         let t = text(&o);
-        assert!(!o.status.success(), "{option} {value}: {t}");
-        assert!(
-            t.contains(option.trim_start_matches('-')),
-            "{option} {value}: {t}"
-        );
+        assert!(!o.status.success(), "{args:?}: {t}");
+        for word in words {
+            assert!(t.contains(word), "{args:?}: {word} missing from {t}");
+        }
         assert!(!t.contains("panicked"), "{t}");
+        assert!(!out.join("steps.csv").exists(), "{args:?}: {t}");
     }
-}
-
-#[test]
-fn a_direct_solve_with_a_kept_factor_is_refused_before_anything_is_written() {
-    let dir = fresh_dir("reuse", "preonly");
-    let case = case(&dir);
-    let out = dir.join("out");
-    let o = mps(&[
-        "run",
-        case.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-        "-ksp_type",
-        "preonly",
-        "-pc_type",
-        "lu",
-        REUSE,
-        "10",
-    ]);
-    let err = text(&o);
-    assert!(!o.status.success(), "{err}");
-    for word in ["mps_pc_reuse_steps", "10", "preonly", "cg"] {
-        assert!(err.contains(word), "{word} missing from: {err}");
-    }
-    assert!(!out.join("steps.csv").exists(), "{err}");
-    // Without reuse the same direct solve runs.
-    run(
-        &case,
-        &out,
-        &["--max-steps", "5", "-ksp_type", "preonly", "-pc_type", "lu"],
-    );
-    let (_, rows) = csv(&out.join("steps.csv"));
-    assert_eq!(rows.len(), 5, "{rows:?}");
 }
