@@ -12,7 +12,8 @@
 //!
 //! Environment: `MPS_BENCH_CASES=paper,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
 //! per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
-//! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_PETSC` runs one solver only.
+//! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_REPEAT` how often each scaling pair is
+//! run in turn, `MPS_BENCH_PETSC` runs one solver only.
 
 use mps::case::Case;
 use mps::domain::Decomposition;
@@ -172,9 +173,17 @@ fn sweep(petsc: &Petsc) {
 
 /// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
 /// BoomerAMG at every count: its preconditioner rebuilt every step, kept for up to 10, and kept
-/// with HMIS coarsening.
+/// with HMIS coarsening. Each (case, solver) runs its rank counts in turn,
+/// `MPS_BENCH_REPEAT` times (default 1), and a table of the ms per step and the speedups over
+/// one rank ends the output: a shared machine's speed drifts from minute to minute, so
+/// alternating the counts and taking the median says more than one pair.
 fn scaling() {
     let ranks = std::env::var("MPS_BENCH_RANKS").unwrap_or_else(|_| "1,2".into());
+    let ranks: Vec<&str> = ranks.split(',').collect();
+    let repeat: usize = std::env::var("MPS_BENCH_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "2d,3d".into());
     let cases: Vec<&str> = cases
         .split(',')
@@ -189,27 +198,80 @@ fn scaling() {
          -pc_hypre_boomeramg_coarsen_type HMIS -pc_hypre_boomeramg_interp_type ext+i \
          -pc_hypre_boomeramg_P_max 4 -pc_hypre_boomeramg_agg_nl 1",
     ];
-    let runs = cases
-        .iter()
-        .flat_map(|c| solvers.iter().map(move |s| (*c, *s)));
-    let runs: Vec<(&str, &str, &str)> = runs
-        .flat_map(|(c, s)| ranks.split(',').map(move |n| (c, s, n)))
-        .collect();
-    for (case, solver, n) in runs {
-        let status = std::process::Command::new("mpirun")
-            .args(["--oversubscribe", "-n", n])
-            .arg(std::env::current_exe().unwrap())
-            .env("MPS_BENCH_PETSC", solver)
-            .env("MPS_BENCH_CASES", case)
-            .env("RAYON_NUM_THREADS", "1")
-            // Debian's hypre is built with OpenMP: one thread per rank there too.
-            .env("OMP_NUM_THREADS", "1")
-            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-            .status()
-            .expect("mpirun (Open MPI) for the scaling runs");
-        assert!(status.success());
+    let mut table = Vec::new();
+    for case in &cases {
+        for solver in solvers {
+            // ms per step, by repetition and rank count.
+            let mut ms = vec![vec![f64::NAN; ranks.len()]; repeat];
+            for row in ms.iter_mut() {
+                for (slot, n) in row.iter_mut().zip(&ranks) {
+                    *slot = scaling_run(case, solver, n);
+                }
+            }
+            table.push((*case, solver, ms));
+        }
     }
+    println!(
+        "\nscaling: ms per step at -n {}, each repetition in turn",
+        ranks.join(", -n ")
+    );
+    println!(
+        "| case | solver | ms per step | speedup over -n {} (median) |",
+        ranks[0]
+    );
+    println!("| --- | --- | --- | --- |");
+    for (case, solver, ms) in table {
+        let runs: Vec<String> = ms
+            .iter()
+            .map(|r| {
+                let t: Vec<String> = r.iter().map(|t| format!("{t:.0}")).collect();
+                t.join(" → ")
+            })
+            .collect();
+        let speedups: Vec<String> = (1..ranks.len())
+            .map(|k| {
+                let mut s: Vec<f64> = ms.iter().map(|r| r[0] / r[k]).collect();
+                s.sort_by(f64::total_cmp);
+                let each: Vec<String> = s.iter().map(|x| format!("{x:.2}")).collect();
+                let median = 0.5 * (s[(s.len() - 1) / 2] + s[s.len() / 2]);
+                format!("-n {}: {} ({median:.2})", ranks[k], each.join(", "))
+            })
+            .collect();
+        println!(
+            "| {case} | {} | {} | {} |",
+            solver.split_whitespace().collect::<Vec<_>>().join(" "),
+            runs.join("; "),
+            speedups.join("; ")
+        );
+    }
+}
+
+/// One scaling run: `case` under `mpirun -n n` with `solver`; its output is passed on, and its
+/// ms per step returned.
+fn scaling_run(case: &str, solver: &str, n: &str) -> f64 {
+    let out = std::process::Command::new("mpirun")
+        .args(["--oversubscribe", "-n", n])
+        .arg(std::env::current_exe().unwrap())
+        .env("MPS_BENCH_PETSC", solver)
+        .env("MPS_BENCH_CASES", case)
+        .env("RAYON_NUM_THREADS", "1")
+        // Debian's hypre is built with OpenMP: one thread per rank there too.
+        .env("OMP_NUM_THREADS", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .expect("mpirun (Open MPI) for the scaling runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    print!("{text}");
+    assert!(out.status.success());
+    // "…, 1234.56 ms/step, …" on the case's summary line.
+    text.lines()
+        .flat_map(|l| l.split(", "))
+        .find_map(|f| f.strip_suffix(" ms/step"))
+        .and_then(|t| t.rsplit(' ').next())
+        .and_then(|t| t.parse().ok())
+        .expect("a summary line with the ms per step")
 }
 
 fn main() {
