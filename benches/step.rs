@@ -57,6 +57,7 @@ fn bench<const D: usize>(
     case: &Case,
     steps: usize,
 ) -> Option<(usize, f64)> {
+    set_default_options(petsc, D).unwrap();
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
         // The slabs along x, the tank's longest axis.
         Box::new(Decomposition::new(0, &Model::<D>::new(case)))
@@ -172,8 +173,7 @@ fn sweep(petsc: &Petsc) {
 }
 
 /// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
-/// BoomerAMG at every count: its preconditioner rebuilt every step, kept for up to 10, and kept
-/// with HMIS coarsening. Each (case, solver) runs its rank counts in turn,
+/// BoomerAMG at every count: its preconditioner rebuilt every step, and kept for up to 10. Each (case, solver) runs its rank counts in turn,
 /// `MPS_BENCH_REPEAT` times (default 1), and a table of the ms per step and the speedups over
 /// one rank ends the output: a shared machine's speed drifts from minute to minute, so
 /// alternating the counts and taking the median says more than one pair.
@@ -189,14 +189,11 @@ fn scaling() {
         .split(',')
         .filter(|c| *c != "paper" && *c != "sweep")
         .collect();
-    // BoomerAMG set up every step, and kept for up to 10 (its set-up scales worst); and kept,
-    // with the coarsening that docs/scaling.md recommends for many ranks (the fastest in 3D).
+    // BoomerAMG set up every step, and kept for up to 10 (its set-up scales worst), each with
+    // the defaults of the case's dimension (HMIS coarsening in 3D).
     let solvers = [
         "-ksp_type cg -pc_type hypre",
         "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
-        "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10 \
-         -pc_hypre_boomeramg_coarsen_type HMIS -pc_hypre_boomeramg_interp_type ext+i \
-         -pc_hypre_boomeramg_P_max 4 -pc_hypre_boomeramg_agg_nl 1",
     ];
     let mut table = Vec::new();
     for case in &cases {
@@ -317,7 +314,7 @@ fn main() {
     mps::run::threads::use_calling_thread();
     let args: Vec<std::ffi::OsString> = options.split_whitespace().map(Into::into).collect();
     let petsc = Petsc::init(&args).unwrap();
-    set_default_options(&petsc).unwrap();
+
     let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "paper,2d,3d".into());
     let steps: usize = std::env::var("MPS_BENCH_STEPS")
         .ok()

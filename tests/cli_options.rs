@@ -312,3 +312,49 @@ fn every_preconditioner_survives_the_changing_matrix_of_a_run() {
         assert!(rows.iter().all(|r| r.contains("CONVERGED")), "{opts}");
     }
 }
+
+/// `-ksp_view` of one step of `case` with BoomerAMG and `extra` options: the KSP's tolerance
+/// and the hierarchy's coarsening, as PETSc prints them (words joined by single spaces).
+fn boomeramg_view(case: &str, extra: &[&str]) -> String {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli-boomeramg")
+        .join(case.replace('/', "_"));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut args = vec![
+        "run",
+        case,
+        "--out",
+        out.to_str().unwrap(),
+        "--max-steps",
+        "1",
+        "-q",
+        "-pc_type",
+        "hypre",
+        "-ksp_view",
+    ];
+    args.extend_from_slice(extra);
+    let r = mps(&args);
+    assert!(r.output.status.success(), "{case} {extra:?}: {}", r.stderr);
+    // PETSc aligns its values with runs of spaces.
+    r.stdout.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn boomeramg_gets_hmis_and_a_tighter_tolerance_in_3d_unless_told_otherwise() {
+    let v = boomeramg_view("cases/dam_break_3d.toml", &[]);
+    assert!(v.contains("Coarsen type HMIS"), "{v}");
+    assert!(v.contains("Interpolation type ext+i"), "{v}");
+    assert!(v.contains("relative=1e-09"), "{v}");
+    // What the user gives wins, option by option.
+    let v = boomeramg_view(
+        "cases/dam_break_3d.toml",
+        &["-pc_hypre_boomeramg_coarsen_type", "Falgout", "-ksp_rtol", "1e-7"],
+    );
+    assert!(v.contains("Coarsen type Falgout"), "{v}");
+    assert!(v.contains("Interpolation type ext+i"), "{v}");
+    assert!(v.contains("relative=1e-07"), "{v}");
+    // 2D keeps hypre's defaults and the usual tolerance.
+    let v = boomeramg_view("cases/dam_break_paper.toml", &[]);
+    assert!(v.contains("Coarsen type Falgout"), "{v}");
+    assert!(v.contains("relative=1e-08"), "{v}");
+}

@@ -174,7 +174,7 @@ fn run_case<const D: usize>(
         // A resumed run keeps writing what its particle files hold, --boundary or not.
         boundary: args.boundary || (resume && wrote_boundary(dir)),
     };
-    let note = set_default_options(petsc)?;
+    let note = set_default_options(petsc, D)?;
     let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
     let (_, pc_type) = solver.types()?;
     check_parallel(petsc, &pc_type).map_err(anyhow::Error::msg)?;

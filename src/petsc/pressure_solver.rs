@@ -112,11 +112,33 @@ impl From<PetscError> for PressureError {
     }
 }
 
-/// The options a run uses where the user gives none: CG with incomplete Cholesky, a relative
-/// tolerance of 1e-8 and an iteration cap. PETSc's ICC is sequential: under MPI the
-/// preconditioner defaults to BoomerAMG (block Jacobi with ICC blocks where this PETSc has no
-/// hypre), and the choice made is returned, for the run to say so.
-pub fn set_default_options(petsc: &Petsc) -> Result<Option<&'static str>, PetscError> {
+/// BoomerAMG's options for the PPE of a 3D case, each set where the user gives none: HMIS
+/// coarsening, extended+i interpolation with at most 4 entries a row, aggressive coarsening
+/// on the first level, and a relative tolerance of 1e-9. Hypre's default (Falgout coarsening)
+/// builds a hierarchy of much higher complexity on the 3D pressure matrix; these options take
+/// more iterations but less time, and at the tighter tolerance their pressure is as close to
+/// the converged one as Falgout's at 1e-8 (docs/performance.md). In 2D the default is the
+/// faster, and is kept.
+pub const BOOMERAMG_3D: [(&str, &str); 5] = [
+    ("-pc_hypre_boomeramg_coarsen_type", "HMIS"),
+    ("-pc_hypre_boomeramg_interp_type", "ext+i"),
+    ("-pc_hypre_boomeramg_P_max", "4"),
+    ("-pc_hypre_boomeramg_agg_nl", "1"),
+    ("-ksp_rtol", "1e-9"),
+];
+
+/// The options a run of a `dimension`-D case uses where the user gives none: CG with
+/// incomplete Cholesky, a relative tolerance of 1e-8 and an iteration cap. PETSc's ICC is
+/// sequential: under MPI the preconditioner defaults to BoomerAMG (block Jacobi with ICC blocks
+/// where this PETSc has no hypre), and the choice made is returned, for the run to say so.
+/// BoomerAMG in 3D, chosen or by default, gets [`BOOMERAMG_3D`].
+///
+/// The options database is the process's: a process that runs cases of both dimensions keeps
+/// the 3D options once it has set them.
+pub fn set_default_options(
+    petsc: &Petsc,
+    dimension: usize,
+) -> Result<Option<&'static str>, PetscError> {
     petsc.set_default("-ksp_type", "cg")?;
     let mut note = None;
     if petsc.size() == 1 {
@@ -128,6 +150,11 @@ pub fn set_default_options(petsc: &Petsc) -> Result<Option<&'static str>, PetscE
     } else if petsc.set_default("-pc_type", "bjacobi")? {
         petsc.set_default("-sub_pc_type", "icc")?;
         note = Some("block Jacobi with ICC blocks (-pc_type bjacobi -sub_pc_type icc)");
+    }
+    if dimension == 3 && petsc.get_string("-pc_type")?.as_deref() == Some("hypre") {
+        for (name, value) in BOOMERAMG_3D {
+            petsc.set_default(name, value)?;
+        }
     }
     petsc.set_default("-ksp_rtol", "1e-8")?;
     petsc.set_default("-ksp_max_it", "10000")?;
