@@ -348,7 +348,12 @@ fn boomeramg_gets_hmis_and_a_tighter_tolerance_in_3d_unless_told_otherwise() {
     // What the user gives wins, option by option.
     let v = boomeramg_view(
         "cases/dam_break_3d.toml",
-        &["-pc_hypre_boomeramg_coarsen_type", "Falgout", "-ksp_rtol", "1e-7"],
+        &[
+            "-pc_hypre_boomeramg_coarsen_type",
+            "Falgout",
+            "-ksp_rtol",
+            "1e-7",
+        ],
     );
     assert!(v.contains("Coarsen type Falgout"), "{v}");
     assert!(v.contains("Interpolation type ext+i"), "{v}");
