@@ -173,9 +173,9 @@ fn sweep(petsc: &Petsc) {
 }
 
 /// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
-/// BoomerAMG at every count: its preconditioner rebuilt every step, and kept for up to 10. Each (case, solver) runs its rank counts in turn,
-/// `MPS_BENCH_REPEAT` times (default 1), and a table of the ms per step and the speedups over
-/// one rank ends the output: a shared machine's speed drifts from minute to minute, so
+/// BoomerAMG at every count: its preconditioner rebuilt every step, and kept for up to 10.
+/// Each (case, solver) runs its rank counts in turn, `MPS_BENCH_REPEAT` times (default 1, at
+/// least 1), and a table of the ms per step and the speedups over one rank ends the output: a shared machine's speed drifts from minute to minute, so
 /// alternating the counts and taking the median says more than one pair.
 fn scaling() {
     let ranks = std::env::var("MPS_BENCH_RANKS").unwrap_or_else(|_| "1,2".into());
@@ -183,7 +183,8 @@ fn scaling() {
     let repeat: usize = std::env::var("MPS_BENCH_REPEAT")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
+        .unwrap_or(1)
+        .max(1);
     let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "2d,3d".into());
     let cases: Vec<&str> = cases
         .split(',')
@@ -235,8 +236,7 @@ fn scaling() {
             })
             .collect();
         println!(
-            "| {case} | {} | {} | {} |",
-            solver.split_whitespace().collect::<Vec<_>>().join(" "),
+            "| {case} | {solver} | {} | {} |",
             runs.join("; "),
             speedups.join("; ")
         );
