@@ -147,6 +147,46 @@ fn still_water_does_not_depend_on_the_time_step() {
 }
 
 #[test]
+fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
+    // At Δt = 1e-3 s the count rule alone flags interior particles whose disordered neighbours
+    // have just left its radius: p = 0 inside the water, and the field jumps (worst frame 0.76,
+    // the bottom probe ± 5.8%). `count-asymmetry` keeps a surrounded particle off the surface;
+    // with τ_u = 3 ms its worst frame was 0.066 and the probe ± 1.7% (issue 12's note).
+    let dir = run(
+        "count-asymmetry-dt1e-3",
+        HYDROSTATIC,
+        &[
+            "--set",
+            "numerics.dt_max=1e-3",
+            "--set",
+            "numerics.courant=1",
+            "--set",
+            "numerics.surface=count-asymmetry",
+            "--set",
+            "numerics.ppe.divergence_time=3e-3",
+        ],
+    );
+    let e = frame_errors(&dir);
+    let (mean, sd) = probe_stats(&dir, "bottom", 0.5);
+    println!(
+        "count-asymmetry, dt = 1e-3 s: frames after 0.5 s median {:.4}, 90% {:.4}, max {:.4}; \
+         bottom probe {mean:.0} ± {:.2}%",
+        quantile(&e, 0.5),
+        quantile(&e, 0.9),
+        quantile(&e, 1.0),
+        100.0 * sd / mean
+    );
+    // The issue's bound on the probe; the worst frame within 0.1 (a level jump of a tenth of
+    // the head: the count rule's are several times that).
+    assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
+    assert!(
+        quantile(&e, 1.0) <= 0.1,
+        "worst frame {}",
+        quantile(&e, 1.0)
+    );
+}
+
+#[test]
 fn an_area_probe_reads_the_mean_pressure_on_its_wall_face() {
     let case = std::fs::read_to_string(HYDROSTATIC).unwrap();
     // A sensor 4 l0 wide on the floor, centred: the floor's inner layer and the first fluid row.

@@ -500,6 +500,12 @@ pub enum SurfaceRule {
     /// F_i = (d/n0) Σ_j (r_i − r_j) w_ij/|r_ij| (Khayyer, Gotoh & Shao 2009's auxiliary
     /// function; F0 its value at a flat surface of the lattice).
     Asymmetry,
+    /// The neighbour count's test, N_i < β_N N0, and, where N_i ≥ N0/2, the neighbourhood
+    /// one-sided, |F_i| ≥ α_F |F0|. The count alone flags an interior particle that a shell
+    /// of its disordered neighbours has just left at the count's radius; its neighbours still
+    /// surround it (|F_i| ≈ 0), which the second test sees. Under N0/2 the particle is in a
+    /// sheet, a jet or a drop, whose F vanishes by symmetry: the count's verdict stands.
+    CountAsymmetry,
 }
 
 display_as_choice_name!(SurfaceRule);
@@ -669,7 +675,7 @@ pub struct Numerics {
     pub surface: SurfaceRule,
     /// β_N of the neighbour-count rule.
     pub count_beta: f64,
-    /// α_F of the asymmetry rule.
+    /// α_F of the asymmetry and count-asymmetry rules.
     pub asymmetry: f64,
     /// The pressure gradient's form.
     pub gradient: GradientForm,

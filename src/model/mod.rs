@@ -78,7 +78,9 @@ impl<const D: usize> Model<D> {
             .max(n.collision.distance)
             .max(n.collision.wall_distance)
             .max(match n.surface {
-                SurfaceRule::NeighbourCount => n.radius.number_density + 0.1,
+                SurfaceRule::NeighbourCount | SurfaceRule::CountAsymmetry => {
+                    n.radius.number_density + 0.1
+                }
                 _ => 0.0,
             });
         Model {

@@ -1,7 +1,7 @@
 //! Stage (3): the number density n*_i, Eq. (3), at the temporary positions, and the free
 //! surface: a fluid or wall particle on it gets p = 0 (Dirichlet). The rule is the case's
 //! ([`SurfaceRule`]): n*_i < β n0 (Koshizuka & Oka), N_i < β_N N0 (Tanaka & Masunaga), or
-//! n*_i < β n0 with a one-sided neighbourhood, |F_i| ≥ α_F |F0|.
+//! either of these with a one-sided neighbourhood, |F_i| ≥ α_F |F0|.
 
 use crate::case::SurfaceRule;
 use crate::model::neighbours::{NeighbourList, PairValues};
@@ -31,17 +31,29 @@ pub fn number_density_and_surface<const D: usize>(
     let (beta, n0) = (m.numerics.beta, k.n0);
     s.surface = match m.numerics.surface {
         SurfaceRule::NumberDensity => free_surface(&p.kind, &s.n_star, beta, n0),
-        SurfaceRule::NeighbourCount => {
+        SurfaceRule::NeighbourCount | SurfaceRule::CountAsymmetry => {
             let limit = m.numerics.count_beta * m.count0;
             let r2 = m.count_radius * m.count_radius;
+            let one_sided = m.numerics.asymmetry * m.asymmetry0;
+            let veto = m.numerics.surface == SurfaceRule::CountAsymmetry;
             let x = &s.position;
             (0..p.n_owned)
                 .into_par_iter()
                 .map(|i| {
+                    if !p.kind[i].has_pressure() {
+                        return false;
+                    }
                     let count = (neighbours.of(i).iter())
                         .filter(|&&j| (x[j as usize] - x[i]).norm_squared() < r2)
                         .count();
-                    p.kind[i].has_pressure() && (count as f64) < limit
+                    if count as f64 >= limit {
+                        return false;
+                    }
+                    if !veto || (count as f64) < 0.5 * m.count0 {
+                        return true;
+                    }
+                    let (js, w) = neighbours.pairs(weights, i);
+                    asymmetry(i, x, js, w, k) >= one_sided
                 })
                 .collect()
         }
@@ -104,4 +116,86 @@ pub fn free_surface(kind: &[Kind], n: &[f64], beta: f64, n0: f64) -> Vec<bool> {
         .zip(kind)
         .map(|(&ni, &k)| k.has_pressure() && ni < beta * n0)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::Case;
+    use crate::model::operators::pair_weights;
+    use std::path::Path;
+
+    /// The free-surface flags of `points` (in units of l0, all fluid) under `rule`, with the
+    /// paper's pressure radius (2.0 l0, log weight).
+    fn flags(points: &[[f64; 2]], rule: &str) -> Vec<bool> {
+        let text = std::fs::read_to_string("cases/hydrostatic_2d.toml").unwrap();
+        let text = format!("{text}\n").replace(
+            "method = \"stabilised\"",
+            &format!("method = \"stabilised\"\nsurface = \"{rule}\""),
+        );
+        let case = Case::from_toml(&text, Path::new("cases/hydrostatic_2d.toml")).unwrap();
+        let m = Model::<2>::new(&case);
+        let mut p = Particles::<2>::new();
+        for x in points {
+            p.push(VecD::<2>::new(x[0], x[1]) * m.l0, Kind::Fluid);
+        }
+        p.n_owned = p.len();
+        let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
+        let r = m.pressure_search_radius;
+        long.rebuild(&p.position, p.len(), r, |_| r, Some((&mut short, r)))
+            .unwrap();
+        let mut w = PairValues::default();
+        pair_weights(&m.number_density, &p.position, &short, &mut w);
+        let mut s = StepState::<2> {
+            position: p.position.clone(),
+            ..Default::default()
+        };
+        number_density_and_surface(&p, &short, &w, &m, &mut s);
+        s.surface
+    }
+
+    /// A block of `nx` × `ny` particles, spaced `sx` × 1 l0.
+    fn block(nx: usize, ny: usize, sx: f64) -> Vec<[f64; 2]> {
+        let mut v = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                v.push([i as f64 * sx, j as f64]);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn the_count_flags_a_stretched_interior_and_the_asymmetry_test_clears_it() {
+        // Stretched by 7% along x, as the collapsing column is: the second neighbours along
+        // x, at 2.14 l0, leave the count's radius of 2.1 l0, so every particle counts 10 of 12.
+        let (nx, ny, sx) = (15, 15, 1.07);
+        let pts = block(nx, ny, sx);
+        let interior = |k: usize| {
+            let (i, j) = (k / ny, k % ny);
+            (3..nx - 3).contains(&i) && (3..ny - 3).contains(&j)
+        };
+        let count = flags(&pts, "neighbour-count");
+        assert!((0..pts.len()).filter(|&k| interior(k)).all(|k| count[k]));
+        let veto = flags(&pts, "count-asymmetry");
+        assert!((0..pts.len()).filter(|&k| interior(k)).all(|k| !veto[k]));
+        // The block's edges stay on the free surface under both rules.
+        let edge = |k: usize| {
+            let (i, j) = (k / ny, k % ny);
+            i == 0 || j == 0 || i == nx - 1 || j == ny - 1
+        };
+        assert!((0..pts.len())
+            .filter(|&k| edge(k))
+            .all(|k| veto[k] && count[k]));
+    }
+
+    #[test]
+    fn a_drop_and_a_sheet_stay_on_the_free_surface() {
+        // |F| vanishes by symmetry for a lone particle and inside a one-particle sheet; their
+        // counts, under N0/2, keep them on the surface.
+        let mut pts = vec![[-20.0, 0.0]];
+        pts.extend((0..12).map(|i| [i as f64, 30.0]));
+        let veto = flags(&pts, "count-asymmetry");
+        assert!(veto.iter().all(|&f| f), "{veto:?}");
+    }
 }
