@@ -134,8 +134,16 @@ pub fn balanced_cuts(
         .iter()
         .enumerate()
         .map(|(c, &(_, before))| {
-            let (k, _) = locate(&f[c * BINS..(c + 1) * BINS], targets[c] - before);
-            fine[c].edge(k + 1)
+            let bins = &f[c * BINS..(c + 1) * BINS];
+            let t = targets[c] - before;
+            let (k, below) = locate(bins, t);
+            // The bin's weight goes to the side that leaves the cut nearer its target: on a
+            // lattice a whole plane of particles falls in one bin.
+            if t - below < below + bins[k] - t {
+                fine[c].edge(k)
+            } else {
+                fine[c].edge(k + 1)
+            }
         })
         .collect();
     // Round-off must not make them decrease.
@@ -164,6 +172,34 @@ mod tests {
             let mean = work.iter().sum::<f64>() / ranks as f64;
             let max = work.iter().cloned().fold(0.0, f64::max);
             assert!(max / mean < 1.01, "{ranks} ranks: {work:?}");
+        }
+    }
+
+    #[test]
+    fn a_lattice_splits_between_its_planes_nearest_the_target() {
+        // Two planes of a lattice, the second a hair heavier (round-off does as much to
+        // sums of work): the half-way target falls just inside the second plane's bin, and
+        // taking the bin whole would leave the second rank empty.
+        let mut pts: Vec<(f64, f64)> = (0..200).map(|i| ((i / 100) as f64, 1.0)).collect();
+        pts.push((1.0, 1e-6));
+        let cuts = balanced_cuts(&pts, 2, (0.0, 1.0), &mut |_| ());
+        let first = pts.iter().filter(|p| owner(&cuts, p.0) == 0).count();
+        assert_eq!(first, 100, "cut at {cuts:?}");
+        // 16 planes over 2, 3 and 4 ranks: none gets a plane more than the nearest split.
+        let pts: Vec<(f64, f64)> = (0..16)
+            .flat_map(|k| (0..100).map(move |_| (0.5 + k as f64, 0.1)))
+            .collect();
+        for ranks in [2, 3, 4] {
+            let cuts = balanced_cuts(&pts, ranks, (0.5, 15.5), &mut |_| ());
+            let mut planes = vec![0; ranks];
+            for k in 0..16 {
+                planes[owner(&cuts, 0.5 + k as f64)] += 1;
+            }
+            let ideal = 16.0 / ranks as f64;
+            assert!(
+                planes.iter().all(|&n| (n as f64 - ideal).abs() < 1.0),
+                "{ranks} ranks: {planes:?}"
+            );
         }
     }
 
