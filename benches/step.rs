@@ -175,8 +175,9 @@ fn sweep(petsc: &Petsc) {
 /// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
 /// BoomerAMG at every count: its preconditioner rebuilt every step, and kept for up to 10.
 /// Each (case, solver) runs its rank counts in turn, `MPS_BENCH_REPEAT` times (default 1, at
-/// least 1), and a table of the ms per step and the speedups over one rank ends the output: a shared machine's speed drifts from minute to minute, so
-/// alternating the counts and taking the median says more than one pair.
+/// least 1), and a table of the ms per step and the speedups over one rank ends the output: a
+/// shared machine's speed drifts from minute to minute, so alternating the counts and taking
+/// the median says more than one pair.
 fn scaling() {
     let ranks = std::env::var("MPS_BENCH_RANKS").unwrap_or_else(|_| "1,2".into());
     let ranks: Vec<&str> = ranks.split(',').collect();
@@ -314,7 +315,6 @@ fn main() {
     mps::run::threads::use_calling_thread();
     let args: Vec<std::ffi::OsString> = options.split_whitespace().map(Into::into).collect();
     let petsc = Petsc::init(&args).unwrap();
-
     let cases = std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "paper,2d,3d".into());
     let steps: usize = std::env::var("MPS_BENCH_STEPS")
         .ok()

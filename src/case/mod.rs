@@ -510,6 +510,16 @@ pub enum SurfaceRule {
 
 display_as_choice_name!(SurfaceRule);
 
+impl SurfaceRule {
+    /// Whether the rule counts neighbours (within the number density's radius + 0.1 l0).
+    pub fn counts_neighbours(self) -> bool {
+        matches!(
+            self,
+            SurfaceRule::NeighbourCount | SurfaceRule::CountAsymmetry
+        )
+    }
+}
+
 /// The form of the pressure gradient of stage (5).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]

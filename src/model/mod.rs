@@ -9,7 +9,7 @@ pub mod particles;
 pub mod shape;
 pub mod weight;
 
-use crate::case::{Case, Numerics, SurfaceRule};
+use crate::case::{Case, Numerics};
 use crate::model::operators::Kernel;
 use crate::model::particles::VecD;
 use serde::Serialize;
@@ -77,11 +77,10 @@ impl<const D: usize> Model<D> {
             .max(n.radius.gradient)
             .max(n.collision.distance)
             .max(n.collision.wall_distance)
-            .max(match n.surface {
-                SurfaceRule::NeighbourCount | SurfaceRule::CountAsymmetry => {
-                    n.radius.number_density + 0.1
-                }
-                _ => 0.0,
+            .max(if n.surface.counts_neighbours() {
+                n.radius.number_density + 0.1
+            } else {
+                0.0
             });
         Model {
             l0,

@@ -129,7 +129,7 @@ mod tests {
     /// paper's pressure radius (2.0 l0, log weight).
     fn flags(points: &[[f64; 2]], rule: &str) -> Vec<bool> {
         let text = std::fs::read_to_string("cases/hydrostatic_2d.toml").unwrap();
-        let text = format!("{text}\n").replace(
+        let text = text.replace(
             "method = \"stabilised\"",
             &format!("method = \"stabilised\"\nsurface = \"{rule}\""),
         );
