@@ -7,8 +7,9 @@ Reads OUT_DIR/gauges.csv and OUT_DIR/probes.csv (one row per step) and marin_hei
 this script. For each gauge H1-H4, prints the RMS difference (the run's value at each 0.01 s of
 the experiment's series, linearly interpolated between steps, over the times both cover), the
 same from the wave's arrival at that gauge (the experiment's first height above 5 mm), and the
-arrival times of both. Then P1's arrival (the first time its pressure passes 500 Pa) and first
-peak (its largest value in the 0.1 s after the arrival, raw and averaged over 5 ms).
+arrival times of both. Then P1 against MARIN's (marin_pressure.csv): the arrival (the first
+time the pressure passes 500 Pa), the first peak (the largest value in the 0.1 s after the
+arrival, raw and averaged over 5 ms), and the mean and RMS difference after it.
 
 Standard library only. heights_from_frames.py beside it draws the heights and P1.
 """
@@ -79,23 +80,53 @@ def heights(exp, g, end):
               f"| {rms(late):.4f} | {fmt(tr)} / {fmt(te)} |")
 
 
-def p1(p):
-    ts, p1 = p["time"], p["P1"]
-    first = next((t for t, x in zip(ts, p1) if x > 500.0), None)
+def first_peak(ts, ps):
+    """P1's arrival (the first time it passes 500 Pa) and its largest value in the 0.1 s after,
+    raw and as a 5 ms running mean (MPS pressures jump from step to step; the experiment's
+    sensor reads about every 1 ms there): (arrival, (t, raw peak), (t, 5 ms peak)), or None."""
+    first = next((t for t, x in zip(ts, ps) if x > 500.0), None)
     if first is None:
-        print("P1: no pressure above 500 Pa")
-        return
-    window = [(t, x) for t, x in zip(ts, p1) if first <= t <= first + 0.1]
-    t_peak, peak = max(window, key=lambda tx: tx[1])
-    # 5 ms running mean: MPS pressures jump from step to step.
+        return None
+    window = [(t, x) for t, x in zip(ts, ps) if first <= t <= first + 0.1]
     smooth = []
     for t, _ in window:
         near = [x for s, x in window if abs(s - t) <= 0.0025]
         smooth.append((t, sum(near) / len(near)))
-    ts_peak, speak = max(smooth, key=lambda tx: tx[1])
-    print(f"P1 arrival (> 500 Pa): t = {first:.4f} s")
-    print(f"P1 first peak (0.1 s after arrival): {peak:.0f} Pa at {t_peak:.4f} s raw; "
-          f"{speak:.0f} Pa at {ts_peak:.4f} s over 5 ms")
+    return first, max(window, key=lambda tx: tx[1]), max(smooth, key=lambda tx: tx[1])
+
+
+def running_mean(ts, ps, t, half):
+    near = [x for s, x in zip(ts, ps) if abs(s - t) <= half]
+    return sum(near) / len(near) if near else float("nan")
+
+
+def p1(p, marin, end):
+    run = first_peak(p["time"], p["P1"])
+    exp = first_peak(marin["time"], marin["P1"])
+    if run is None:
+        print("P1: no pressure above 500 Pa")
+        return
+    print("| P1 | run | MARIN |")
+    print("| --- | --- | --- |")
+    print(f"| arrival (> 500 Pa), s | {run[0]:.4f} | {exp[0]:.4f} |")
+    print(f"| first peak, raw | {run[1][1]:.0f} Pa at {run[1][0]:.4f} s "
+          f"| {exp[1][1]:.0f} Pa at {exp[1][0]:.4f} s |")
+    print(f"| first peak, 5 ms mean | {run[2][1]:.0f} Pa at {run[2][0]:.4f} s "
+          f"| {exp[2][1]:.0f} Pa at {exp[2][0]:.4f} s |")
+    # After the impact, the experiment's samples every 10 ms against the run's 10 ms mean there.
+    # The file is denser up to 0.6 s (every 1 ms): thin it to one sample in 10 ms throughout.
+    later = []
+    for t, x in zip(marin["time"], marin["P1"]):
+        if exp[0] + 0.1 < t <= end - 0.005 and (not later or t - later[-1][0] >= 0.0095):
+            later.append((t, x))
+    if later:
+        diff = [running_mean(p["time"], p["P1"], t, 0.005) - x for t, x in later]
+        mean_run = sum(running_mean(p["time"], p["P1"], t, 0.005) for t, _ in later) / len(later)
+        mean_exp = sum(x for _, x in later) / len(later)
+        print(f"| mean from the peak's end ({later[0][0]:.2f}-{later[-1][0]:.2f} s), Pa "
+              f"| {mean_run:.0f} | {mean_exp:.0f} |")
+        print(f"RMS difference of the run's 10 ms mean there: {rms(diff):.0f} Pa "
+              f"({len(later)} times)")
 
 
 def main(argv):
@@ -106,9 +137,10 @@ def main(argv):
     exp = columns(os.path.join(here, "marin_heights.csv"))
     g = columns(os.path.join(out, "gauges.csv"))
     p = columns(os.path.join(out, "probes.csv"))
+    marin = columns(os.path.join(here, "marin_pressure.csv"))
     end = g["time"][-1]
     heights(exp, g, end)
-    p1(p)
+    p1(p, marin, end)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ there are none or where the lowest is more than 2 L0 above the floor's wall part
 y = -L0/2: every gauge stands over the floor), that is water falling through the air. Prints
 time and each gauge's height beside MARIN's (marin_heights.csv beside this script, linearly
 interpolated), and the RMS difference of each over the frames that file covers. --plot draws
-the four heights against MARIN's and P1 (OUT_DIR/probes.csv, per step and over 5 ms). Needs
+the four heights against MARIN's and P1 (OUT_DIR/probes.csv, per step and over 5 ms) against
+MARIN's (marin_pressure.csv). Needs
 pyvista and matplotlib (the tests' venv has both: target/venv/bin/python).
 """
 
@@ -64,6 +65,11 @@ def plot(out, te, exp, frames, path):
     mean = np.convolve(p1, np.ones(2 * k + 1) / (2 * k + 1), mode="same")
     axes[4].plot(t, p1, color="0.7", lw=0.5, label="per step")
     axes[4].plot(t, mean, "C0-", lw=1, label="5 ms mean")
+    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "marin_pressure.csv")) as f:
+        marin = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    tm = np.array([float(r["time"]) for r in marin])
+    pm = np.array([float(r["P1"]) for r in marin]) / 1e3
+    axes[4].plot(tm[tm <= end + 0.05], pm[tm <= end + 0.05], "k-", lw=1, label="MARIN")
     axes[4].set_ylabel("P1 (kPa)")
     axes[4].set_xlabel("t (s)")
     axes[4].legend(loc="upper right")
