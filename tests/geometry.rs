@@ -1,6 +1,7 @@
 //! Geometry from parts (`[[geometry.parts]]`): each shape in 2D and 3D against its area or
 //! volume, no fluid inside a wall, full number density at a mesh wall, a tank from an STL box
-//! and one from a polygon against the rectangular tank, the bounds, and every bad geometry.
+//! (its particles, and its hydrostatic pressure) and one from a polygon against the rectangular
+//! tank, the bounds, and every bad geometry.
 //!
 //! The meshes are written by the tests into their own folder: binary and ASCII STL, and OBJ.
 
@@ -905,4 +906,59 @@ fn a_resumed_run_continues_its_gauges_without_a_seam() {
         (first[1] - 0.4).abs() < 0.02 && first[2] == 0.0,
         "{first:?}"
     );
+}
+
+#[test]
+fn a_tank_from_an_stl_box_reaches_the_hydrostatic_pressure_bound() {
+    // A closed STL box holding still water 10 spacings deep, run to rest: the bound of the
+    // rectangular tank (hydrostatic_pressure_is_reached in tests/dam_break.rs). Below its lid
+    // the STL tank is the rectangular 3D tank particle for particle (the test above), so this
+    // run is that tank's too.
+    let d = dir("stl-hydrostatic");
+    let h = 0.2;
+    write_stl_binary(&d.join("tank.stl"), &box_mesh([0.0; 3], [0.2, 0.3, 0.2]));
+    let file = d.join("case.toml");
+    std::fs::write(
+        &file,
+        "[case]\nname = \"stl_hydrostatic\"\ndimension = 3\n\
+         [[geometry.parts]]\nkind = \"wall\"\nshape = \"mesh\"\nfile = \"tank.stl\"\n\
+         side = \"inside\"\n\
+         [[geometry.parts]]\nkind = \"fluid\"\nshape = \"box\"\norigin = [0, 0, 0]\n\
+         size = [0.2, 0.2, 0.2]\n\
+         [physics]\ngravity = [0.0, -9.81, 0.0]\n\
+         [numerics]\nmethod = \"stabilised\"\nl0 = 0.02\ncourant = 0.1\ndt_max = 5.0e-4\n\
+         [run]\nend_time = 1.0\noutput_interval = 0.01\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = mps(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "-ksp_type",
+        "cg",
+        "-pc_type",
+        "icc",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (rho, g) = (1000.0, 9.81);
+    let pvd = mps::output::Pvd::read(&out.join("particles.pvd")).unwrap();
+    let end = pvd.entries().last().unwrap().time;
+    let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
+    for e in pvd.entries().iter().filter(|e| e.time >= end - 0.5 + 1e-9) {
+        let f = mps::output::read_vtu(&out.join(&e.file)).unwrap();
+        for ((p, &t), &pr) in f.positions.iter().zip(&f.particle_type).zip(&f.pressure) {
+            if t == mps::output::FLUID && p[1] < h / 2.0 {
+                num += pr;
+                den += rho * g * (h - p[1]);
+            }
+        }
+        frames += 1;
+    }
+    assert!(frames >= 40, "{frames} frames");
+    let ratio = num / den;
+    println!("STL tank: mean pressure / ρg(h − y), last 0.5 s, lower half: {ratio:.4}");
+    assert!((ratio - 1.0).abs() < 0.05, "ratio {ratio}");
 }
