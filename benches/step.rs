@@ -10,6 +10,9 @@
 //! BoomerAMG and one thread per rank (`RAYON_NUM_THREADS=1`, `OMP_NUM_THREADS=1` for hypre),
 //! printing each stage's time on each rank, communication included.
 //!
+//! `MPS_BENCH_CASES=spheric` runs SPHERIC test 2 (the MARIN dam break on a box, a case built
+//! from parts) at its own spacing; it is not among the defaults.
+//!
 //! Environment: `MPS_BENCH_CASES=paper,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
 //! per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
 //! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_REPEAT` how often each scaling pair is
@@ -38,6 +41,13 @@ fn dam_break(l0: f64, dim: usize) -> Case {
     let text = std::fs::read_to_string(path).expect("run from the repository root");
     let text = text.replace("l0 = 0.012", &format!("l0 = {l0}"));
     Case::from_toml(&text, Path::new(path)).expect("a valid case")
+}
+
+/// SPHERIC test 2, the MARIN dam break on a box (cases/spheric_test2_3d.toml), at its own
+/// spacing: a case built from parts. docs/spheric_test2.md compares its water heights and P1
+/// with the experiment's.
+fn spheric() -> Case {
+    Case::from_file(Path::new("cases/spheric_test2_3d.toml")).expect("run from the repository root")
 }
 
 fn rss_bytes() -> f64 {
@@ -330,8 +340,9 @@ fn main() {
                 &dam_break(0.006, 3),
                 steps / 4,
             )),
+            "spheric" => drop(bench::<3>(&petsc, "spheric-test2", &spheric(), steps / 4)),
             "sweep" => sweep(&petsc),
-            other => panic!("unknown case {other}: paper, 2d, 3d or sweep"),
+            other => panic!("unknown case {other}: paper, 2d, 3d, spheric or sweep"),
         }
     }
 }
