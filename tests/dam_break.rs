@@ -303,25 +303,9 @@ fn paper_method_kondo_koshizuka_without_reduction() {
 fn hydrostatic_pressure_is_reached() {
     let dir = run("hydrostatic", &["cases/hydrostatic_2d.toml"]);
     assert_all_converged(&dir);
-    let (rho, g, h) = (1000.0, 9.81, 0.24);
-    let pvd = Pvd::read(&dir.join("particles.pvd")).unwrap();
-    let end = pvd.entries().last().unwrap().time;
-    // Time average over the last 0.5 s of the frames, for the fluid in the lower half, of the
-    // pressure against ρ g (h − y): the ratio of the sums, so the deepest particles (largest
-    // pressure, least relative noise) weigh most.
-    let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
-    for e in pvd.entries().iter().filter(|e| e.time >= end - 0.5 + 1e-9) {
-        let f = read_vtu(&dir.join(&e.file)).unwrap();
-        for ((p, &t), &pr) in f.positions.iter().zip(&f.particle_type).zip(&f.pressure) {
-            if t == FLUID && p[1] < h / 2.0 {
-                num += pr;
-                den += rho * g * (h - p[1]);
-            }
-        }
-        frames += 1;
-    }
+    // Time average over the last 0.5 s of the frames, lower half.
+    let (ratio, frames) = common::hydrostatic_ratio(&dir, 0.24, 0.5);
     assert!(frames >= 40, "{frames} frames");
-    let ratio = num / den;
     println!("hydrostatic: mean pressure / ρg(h − y) over the last 0.5 s, lower half: {ratio:.4}");
     assert!((ratio - 1.0).abs() < 0.05, "ratio {ratio}");
 }

@@ -556,6 +556,22 @@ fn a_tank_from_an_stl_box_is_the_rectangular_tank_below_its_lid() {
     assert!(n_mesh > n_rect);
 }
 
+/// Runs the case `file` into `out/` beside it (the default solver, CG with ICC), and returns
+/// that folder; a failed run fails the test with its output.
+#[track_caller]
+fn run_beside(file: &Path) -> PathBuf {
+    let out = file.parent().unwrap().join("out");
+    let o = mps(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    out
+}
+
 #[test]
 fn a_tank_from_a_polygon_reaches_the_hydrostatic_pressure_of_the_rectangular_one() {
     // cases/hydrostatic_2d.toml with its tank a polygon: a U of wall, open at the top.
@@ -572,29 +588,8 @@ fn a_tank_from_a_polygon_reaches_the_hydrostatic_pressure_of_the_rectangular_one
     );
     let file = d.join("hydrostatic_polygon.toml");
     std::fs::write(&file, case).unwrap();
-    let out = d.join("out");
-    let o = mps(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let (rho, g, h) = (1000.0, 9.81, 0.24);
-    let pvd = mps::output::Pvd::read(&out.join("particles.pvd")).unwrap();
-    let end = pvd.entries().last().unwrap().time;
-    let (mut num, mut den) = (0.0, 0.0);
-    for e in pvd.entries().iter().filter(|e| e.time >= end - 0.5 + 1e-9) {
-        let f = mps::output::read_vtu(&out.join(&e.file)).unwrap();
-        for ((p, &t), &pr) in f.positions.iter().zip(&f.particle_type).zip(&f.pressure) {
-            if t == mps::output::FLUID && p[1] < h / 2.0 {
-                num += pr;
-                den += rho * g * (h - p[1]);
-            }
-        }
-    }
-    let ratio = num / den;
+    let out = run_beside(&file);
+    let (ratio, _) = common::hydrostatic_ratio(&out, 0.24, 0.5);
     println!("polygon tank: mean pressure / ρg(h − y), last 0.5 s, lower half: {ratio:.4}");
     assert!((ratio - 1.0).abs() < 0.05, "ratio {ratio}");
 }
@@ -930,35 +925,9 @@ fn a_tank_from_an_stl_box_reaches_the_hydrostatic_pressure_bound() {
          [run]\nend_time = 1.0\noutput_interval = 0.01\n",
     )
     .unwrap();
-    let out = d.join("out");
-    let o = mps(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-        "-ksp_type",
-        "cg",
-        "-pc_type",
-        "icc",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let (rho, g) = (1000.0, 9.81);
-    let pvd = mps::output::Pvd::read(&out.join("particles.pvd")).unwrap();
-    let end = pvd.entries().last().unwrap().time;
-    let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
-    for e in pvd.entries().iter().filter(|e| e.time >= end - 0.5 + 1e-9) {
-        let f = mps::output::read_vtu(&out.join(&e.file)).unwrap();
-        for ((p, &t), &pr) in f.positions.iter().zip(&f.particle_type).zip(&f.pressure) {
-            if t == mps::output::FLUID && p[1] < h / 2.0 {
-                num += pr;
-                den += rho * g * (h - p[1]);
-            }
-        }
-        frames += 1;
-    }
+    let out = run_beside(&file);
+    let (ratio, frames) = common::hydrostatic_ratio(&out, h, 0.5);
     assert!(frames >= 40, "{frames} frames");
-    let ratio = num / den;
     println!("STL tank: mean pressure / ρg(h − y), last 0.5 s, lower half: {ratio:.4}");
     assert!((ratio - 1.0).abs() < 0.05, "ratio {ratio}");
 }

@@ -156,3 +156,30 @@ pub fn send_signal(child: &Child, signal: &str) {
         .unwrap();
     assert!(ok.success(), "kill -s {signal} failed");
 }
+
+/// Still water's pressure against ρ g (h − y) (water, g = 9.81 m/s²), `h` its depth: over the
+/// particle files of the last `window` seconds of the run in `out`, for the fluid in the lower
+/// half, the ratio of the sums, so that the deepest particles (largest pressure, least relative
+/// noise) weigh most. Also the number of files.
+pub fn hydrostatic_ratio(out: &Path, h: f64, window: f64) -> (f64, usize) {
+    use mps::output::{read_vtu, Pvd, FLUID};
+    let (rho, g) = (1000.0, 9.81);
+    let pvd = Pvd::read(&out.join("particles.pvd")).unwrap();
+    let end = pvd.entries().last().unwrap().time;
+    let (mut num, mut den, mut frames) = (0.0, 0.0, 0);
+    for e in pvd
+        .entries()
+        .iter()
+        .filter(|e| e.time >= end - window + 1e-9)
+    {
+        let f = read_vtu(&out.join(&e.file)).unwrap();
+        for ((p, &t), &pr) in f.positions.iter().zip(&f.particle_type).zip(&f.pressure) {
+            if t == FLUID && p[1] < h / 2.0 {
+                num += pr;
+                den += rho * g * (h - p[1]);
+            }
+        }
+        frames += 1;
+    }
+    (num / den, frames)
+}
