@@ -88,14 +88,13 @@ def first_peak(ts, ps):
     if first is None:
         return None
     window = [(t, x) for t, x in zip(ts, ps) if first <= t <= first + 0.1]
-    smooth = []
-    for t, _ in window:
-        near = [x for s, x in window if abs(s - t) <= 0.0025]
-        smooth.append((t, sum(near) / len(near)))
+    wt, wp = [t for t, _ in window], [x for _, x in window]
+    smooth = [(t, running_mean(wt, wp, t, 0.0025)) for t in wt]
     return first, max(window, key=lambda tx: tx[1]), max(smooth, key=lambda tx: tx[1])
 
 
 def running_mean(ts, ps, t, half):
+    """The mean of the samples within `half` of t (NaN where there are none)."""
     near = [x for s, x in zip(ts, ps) if abs(s - t) <= half]
     return sum(near) / len(near) if near else float("nan")
 
@@ -120,8 +119,9 @@ def p1(p, marin, end):
         if exp[0] + 0.1 < t <= end - 0.005 and (not later or t - later[-1][0] >= 0.0095):
             later.append((t, x))
     if later:
-        diff = [running_mean(p["time"], p["P1"], t, 0.005) - x for t, x in later]
-        mean_run = sum(running_mean(p["time"], p["P1"], t, 0.005) for t, _ in later) / len(later)
+        run_at = [running_mean(p["time"], p["P1"], t, 0.005) for t, _ in later]
+        diff = [r - x for r, (_, x) in zip(run_at, later)]
+        mean_run = sum(run_at) / len(run_at)
         mean_exp = sum(x for _, x in later) / len(later)
         print(f"| mean from the peak's end ({later[0][0]:.2f}-{later[-1][0]:.2f} s), Pa "
               f"| {mean_run:.0f} | {mean_exp:.0f} |")

@@ -11,8 +11,8 @@ y = -L0/2: every gauge stands over the floor), that is water falling through the
 time and each gauge's height beside MARIN's (marin_heights.csv beside this script, linearly
 interpolated), and the RMS difference of each over the frames that file covers. --plot draws
 the four heights against MARIN's and P1 (OUT_DIR/probes.csv, per step and over 5 ms) against
-MARIN's (marin_pressure.csv). Needs
-pyvista and matplotlib (the tests' venv has both: target/venv/bin/python).
+MARIN's (marin_pressure.csv). Needs pyvista and matplotlib (the tests' venv has both:
+target/venv/bin/python).
 """
 
 import csv
