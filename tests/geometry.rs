@@ -627,6 +627,15 @@ fn the_bounds_are_the_domain_or_the_walls_of_the_parts() {
     assert_eq!(at(-0.03, 0.05, 0.05), Whereabouts::Escaped);
     assert_eq!(at(0.05, -0.03, 0.05), Whereabouts::Escaped);
     assert_eq!(at(0.05, 0.05, 0.13), Whereabouts::Escaped);
+    // An open tank (2 wall layers of 0.01 m, walls 0.2 m high, their top row's centres at
+    // 0.195 m): beside it above that row is over the wall, below it through the wall.
+    let c = case_in(&d, 2, 0.01, "tank = [0.3, 0.2]\nfluid = [0.05, 0.05]\n").unwrap();
+    let b = Bounds::<2>::of_case(&c);
+    let at = |x: f64, y: f64| b.locate(&nalgebra::Vector2::new(x, y));
+    assert_eq!(at(0.321, 0.196), Whereabouts::Spilled);
+    assert_eq!(at(0.321, 0.194), Whereabouts::Escaped);
+    assert_eq!(at(-0.021, 0.196), Whereabouts::Spilled);
+    assert_eq!(at(0.25, 0.196), Whereabouts::Inside);
     // A domain: out of it is out.
     let c = case_in(
         &d,

@@ -13,7 +13,9 @@ use crate::model::particles::VecD;
 pub struct Bounds<const D: usize> {
     lo: VecD<D>,
     hi: VecD<D>,
-    /// Height of the walls' tops, m.
+    /// Height of the walls' tops, m: for a tank, the centres of its walls' top row. A particle
+    /// beside the tank above them has passed over every wall particle (once it had dropped onto
+    /// a wall's top at its outer edge, 1 mm under the tank's height, and slid off).
     top: f64,
     /// Height above which a particle is taken to have flown off (a runaway), m.
     ceiling: f64,
@@ -38,7 +40,7 @@ impl<const D: usize> Bounds<D> {
         Bounds {
             lo: VecD::<D>::repeat(-margin),
             hi: tank.add_scalar(margin),
-            top: tank[1],
+            top: tank[1] - 0.5 * case.numerics.l0,
             ceiling: 10.0 * tank[1],
         }
     }
