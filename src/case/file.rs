@@ -1079,6 +1079,7 @@ impl NumericsTable {
                     ppe.relaxation_time,
                     &TIME_SCALE,
                 )?,
+                smooth_divergence: ppe.smooth_divergence,
                 clamp_negative: ppe.clamp_negative,
                 cluster_guard: ppe.cluster_guard,
             },

@@ -467,7 +467,8 @@ pub enum Source {
     /// velocity u^k relaxed over `divergence_time` τ_u, and the density error relaxed over
     /// `relaxation_time` τ_n:
     /// b = (ρ/n0) [Dn/Dt((u* − u^k)/Δt) + Dn/Dt(u^k)/max(τ_u, Δt)] + (ρ/τ_n²)(n^k_i − n0)/n0.
-    /// With τ_u = Δt it is HS; for τ_u, τ_n ≥ Δt the equation does not depend on Δt.
+    /// With τ_u = Δt it is HS; for τ_u, τ_n ≥ Δt the equation does not depend on Δt. With
+    /// [`Ppe::smooth_divergence`] (the default), Dn/Dt(u^k) takes w'(r) − w'(re⁻) for w'(r).
     Relaxed,
     /// Not a source: the former name of `tanaka-masunaga`, refused with a message naming it.
     #[value(skip)]
@@ -610,6 +611,10 @@ pub struct Ppe<S = Source> {
     pub divergence_time: f64,
     /// τ_n of the relaxed source, s.
     pub relaxation_time: f64,
+    /// Whether the relaxed source's divergence part, Dn/Dt(u^k), reads the rate of a number
+    /// density without the weight's kink at re: w'(r) − w'(re) in place of w'(r)
+    /// ([`crate::model::operators::density_rate_smooth`]).
+    pub smooth_divergence: bool,
     /// Whether negative pressures are set to zero after the solve.
     pub clamp_negative: bool,
     /// Whether clusters of particles that touch no free-surface particle get p = 0 (else the
@@ -627,6 +632,7 @@ impl<S> Ppe<S> {
             gamma: self.gamma,
             divergence_time: self.divergence_time,
             relaxation_time: self.relaxation_time,
+            smooth_divergence: self.smooth_divergence,
             clamp_negative: self.clamp_negative,
             cluster_guard: self.cluster_guard,
         }
@@ -642,6 +648,7 @@ impl Default for Ppe {
             gamma: 0.01,
             divergence_time: 1e-3,
             relaxation_time: 0.01,
+            smooth_divergence: true,
             clamp_negative: true,
             cluster_guard: true,
         }

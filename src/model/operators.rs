@@ -253,6 +253,48 @@ pub fn density_rate<const D: usize>(
     neighbours: &[u32],
     kernel: &Kernel,
 ) -> f64 {
+    rate_less_slope(i, position, u, neighbours, kernel, 0.0)
+}
+
+/// The rate of a number density whose weight meets zero at re with zero slope:
+/// Σ_j [w'(|r_ij|) − w'(re⁻)] (r_ij·u_ij)/|r_ij|. As [`density_rate`], but a pair crossing the
+/// radius does not make it jump ([`Weight::slope_at_radius`](crate::model::weight::Weight)).
+/// For Kondo & Koshizuka's weight, whose slope is 0 there, the two are the same.
+///
+/// ```
+/// use mps::model::{operators::{density_rate_smooth, Kernel}, weight::Weight};
+/// use nalgebra::Vector2;
+/// // Log weight, re = 2: a pair 1 apart closing at speed 1 gives −(w'(1) − w'(2)) = 1 − 1/2.
+/// let k = Kernel::from_lattice::<2>(Weight::Log, 2.0, 1.0);
+/// let u = vec![Vector2::new(0.5, 0.0), Vector2::new(-0.5, 0.0)];
+/// let x = vec![Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0)];
+/// assert!((density_rate_smooth(0, &x, &u, &[1], &k) - 0.5).abs() < 1e-12);
+/// // At the radius the pair's share goes to zero.
+/// let x = vec![Vector2::new(0.0, 0.0), Vector2::new(1.999, 0.0)];
+/// assert!(density_rate_smooth(0, &x, &u, &[1], &k).abs() < 1e-3);
+/// ```
+#[inline]
+pub fn density_rate_smooth<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    u: &[VecD<D>],
+    neighbours: &[u32],
+    kernel: &Kernel,
+) -> f64 {
+    let slope = kernel.weight.slope_at_radius(kernel.re);
+    rate_less_slope(i, position, u, neighbours, kernel, slope)
+}
+
+/// Σ_j [w'(|r_ij|) − slope] (r_ij·u_ij)/|r_ij| over the neighbours within the radius.
+#[inline]
+fn rate_less_slope<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    u: &[VecD<D>],
+    neighbours: &[u32],
+    kernel: &Kernel,
+    slope: f64,
+) -> f64 {
     let pi = position[i];
     let re2 = kernel.re * kernel.re;
     let mut s = 0.0;
@@ -262,7 +304,7 @@ pub fn density_rate<const D: usize>(
         let r2 = r.norm_squared();
         if r2 < re2 && r2 > 0.0 {
             let d = r2.sqrt();
-            s += kernel.weight.derivative(d, kernel.re) * (u[j] - u[i]).dot(&r) / d;
+            s += (kernel.weight.derivative(d, kernel.re) - slope) * (u[j] - u[i]).dot(&r) / d;
         }
     }
     s

@@ -105,6 +105,23 @@ impl Weight {
         }
     }
 
+    /// w'(re⁻), the slope with which the weight reaches zero at the radius: −1/re for the
+    /// standard and logarithmic weights, 0 for Kondo & Koshizuka's. Where it is not zero, the
+    /// number density's rate jumps by w'(re⁻) u_r whenever a pair crosses the radius.
+    ///
+    /// ```
+    /// use mps::model::weight::Weight;
+    /// assert_eq!(Weight::Log.slope_at_radius(2.0), -0.5);
+    /// assert_eq!(Weight::Standard.slope_at_radius(2.0), -0.5);
+    /// assert_eq!(Weight::KondoKoshizuka.slope_at_radius(2.0), 0.0);
+    /// ```
+    pub fn slope_at_radius(self, re: f64) -> f64 {
+        match self {
+            Weight::Standard | Weight::Log => -1.0 / re,
+            Weight::KondoKoshizuka => 0.0,
+        }
+    }
+
     /// The name used in case files and on the command line.
     ///
     /// ```

@@ -31,7 +31,7 @@
 
 use crate::case::Source;
 use crate::model::neighbours::{NeighbourList, PairValues};
-use crate::model::operators::{density_rate, OUTSIDE};
+use crate::model::operators::{density_rate, density_rate_smooth, OUTSIDE};
 use crate::model::particles::Particles;
 use crate::model::particles::VecD;
 use crate::model::Model;
@@ -265,15 +265,20 @@ fn source_terms<const D: usize>(
     let n_k = |i: usize| s.n_k.as_ref().map_or(s.n_star[i], |n| n[i]);
     let has_row = |i: usize| p.kind[i].has_pressure();
     let rate = |i: usize, x: &[VecD<D>], u: &[VecD<D>]| density_rate(i, x, u, neighbours.of(i), k);
-    // The velocity whose rate the relaxed source takes: (u* − u^k)/Δt + u^k/max(τ_u, Δt).
+    // The velocity whose rate the relaxed source takes: (u* − u^k)/Δt + u^k/max(τ_u, Δt),
+    // or, with the smooth divergence, the first alone, and u^k/max(τ_u, Δt) apart: the
+    // acceleration's rate keeps w', which gives the hydrostatic pressure (the wall pairs).
+    let tau_u = ppe.divergence_time.max(dt);
+    let smooth = ppe.source == Source::Relaxed && ppe.smooth_divergence;
     let relaxed: Vec<VecD<D>> = match ppe.source {
-        Source::Relaxed => {
-            let tau = ppe.divergence_time.max(dt);
-            (s.velocity.iter().zip(&p.velocity))
-                .map(|(us, uk)| (us - uk) / dt + uk / tau)
-                .collect()
-        }
+        Source::Relaxed => (s.velocity.iter().zip(&p.velocity))
+            .map(|(us, uk)| (us - uk) / dt + if smooth { VecD::zeros() } else { uk / tau_u })
+            .collect(),
         _ => Vec::new(),
+    };
+    let slow: Vec<VecD<D>> = match smooth {
+        true => p.velocity.iter().map(|uk| uk / tau_u).collect(),
+        false => Vec::new(),
     };
     (0..p.n_owned)
         .into_par_iter()
@@ -297,7 +302,11 @@ fn source_terms<const D: usize>(
                 }
                 Source::Relaxed => {
                     let tau = ppe.relaxation_time;
-                    rho / n0 * rate(i, &s.position, &relaxed) + rho / (tau * tau) * (nk - n0) / n0
+                    let mut rate = rate(i, &s.position, &relaxed);
+                    if smooth {
+                        rate += density_rate_smooth(i, &s.position, &slow, neighbours.of(i), k);
+                    }
+                    rho / n0 * rate + rho / (tau * tau) * (nk - n0) / n0
                 }
             }
         })
