@@ -8,9 +8,25 @@
 
 use mps::output::{read_frame, Pvd};
 use mps::study::pressure::*;
+use std::io::Write;
 use std::path::Path;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+type Error = Box<dyn std::error::Error>;
+
+fn main() -> Result<(), Error> {
+    // Piped into `head`, the reader goes away: that ends the listing, it is not an error.
+    match run() {
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            Ok(())
+        }
+        r => r,
+    }
+}
+
+fn run() -> Result<(), Error> {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 3 {
         return Err("usage: measure OUT_DIR L0 [H]".into());
@@ -19,19 +35,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let l0: f64 = args[2].parse()?;
     let h: Option<f64> = args.get(3).map(|s| s.parse()).transpose()?;
     let pvd = Pvd::read(&dir.join("particles.pvd"))?;
-    println!("time\thydrostatic\tp<=0\tmedian_p\tnn/l0");
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "time\thydrostatic\tp<=0\tmedian_p\tnn/l0")?;
     let show = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
     for e in pvd.entries() {
         let f = read_frame(&dir.join(&e.file))?;
         let hy = h.and_then(|h| hydrostatic_error(&f, 1000.0, 9.81, h));
-        println!(
+        writeln!(
+            out,
             "{:.3}\t{}\t{}\t{}\t{}",
             e.time,
             show(hy),
             show(nonpositive_share(&f)),
             show(median_interior_pressure(&f)),
             show(mean_nearest_neighbour(&f, l0))
-        );
+        )?;
     }
     let front = dir.join("front.csv");
     if let Ok(text) = std::fs::read_to_string(&front) {
@@ -44,11 +62,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         let rms = |shift| mps::study::validation::front_rms_error(&tz, shift, 3.89);
-        println!(
+        writeln!(
+            out,
             "front RMS {:?}, shifted by 0.175: {:?}",
             rms(0.0),
             rms(0.175)
-        );
+        )?;
     }
     Ok(())
 }
