@@ -161,57 +161,90 @@ fn neighbour_lists_do_not_depend_on_the_thread_count() {
 
 // --------------------------------------------------------------------- the collision model
 
-/// A fluid particle falling through the centre of a square of four wall particles, 0.1 l0 above
-/// their plane and so l0 √0.51 ≈ 0.71 l0 from each, in one collision sweep of the 3D dam
-/// break's model: it collides with all four, each taking (1 + e) of its approach velocity
-/// along the line to it. With Koshizuka's 0.5 l0 for the fluid–wall pairs too (as before the
-/// wall distance), it would pass unhindered; the SPHERIC case lost a particle through its floor
-/// so.
+/// A fluid particle falling through the centre of the widest gap of a wall of particles, 0.1 l0
+/// above the wall's line (2D) or plane (3D), in one collision sweep of the dam break's model:
+/// in 2D the midpoint of two wall particles, l0 √0.26 ≈ 0.51 l0 from each; in 3D the centre of
+/// a square of four, l0 √0.51 ≈ 0.71 l0 from each. With the default wall distance it collides
+/// with all of them, each taking (1 + e) of its approach velocity along the line to it. With
+/// Koshizuka's 0.5 l0 for the fluid–wall pairs it passes unhindered, in 2D too, since it never
+/// comes nearer than l0/2: the paper's dam break lost particles through its downstream wall so,
+/// and the SPHERIC case through its floor.
 #[test]
-fn a_3d_wall_of_particles_is_closed_to_the_collision_model() {
+fn a_wall_of_particles_is_closed_to_the_collision_model() {
     use mps::case::{Case, Collision};
     use mps::model::particles::{Kind, Particles};
     use mps::model::Model;
     use mps::step::StepState;
-    use nalgebra::Vector3;
+    use nalgebra::SVector;
 
-    let path = std::path::Path::new("cases/dam_break_3d.toml");
-    let case = Case::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
-    assert_eq!(
-        case.numerics.collision.wall_distance,
-        Collision::wall_default(3)
-    );
-    let fall = |wall_distance: f64| {
+    fn fall<const D: usize>(case: &Case, wall_distance: f64) -> (f64, usize) {
         let mut case = case.clone();
         case.numerics.collision.wall_distance = wall_distance;
-        let m = Model::<3>::new(&case);
+        let m = Model::<D>::new(&case);
         let l0 = m.l0;
-        let mut p = Particles::<3>::new();
-        p.push(Vector3::new(0.0, 0.1 * l0, 0.0), Kind::Fluid);
-        for (x, z) in [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)] {
-            p.push(Vector3::new(x * l0, 0.0, z * l0), Kind::Wall);
+        let mut p = Particles::<D>::new();
+        let at = |x: f64, z: f64| {
+            let mut r = SVector::<f64, D>::zeros();
+            r[0] = x * l0;
+            if D == 3 {
+                r[2] = z * l0;
+            }
+            r
+        };
+        let mut fluid = at(0.0, 0.0);
+        fluid[1] = 0.1 * l0;
+        p.push(fluid, Kind::Fluid);
+        let corners: &[(f64, f64)] = if D == 3 {
+            &[(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)]
+        } else {
+            &[(-0.5, 0.0), (0.5, 0.0)]
+        };
+        for &(x, z) in corners {
+            p.push(at(x, z), Kind::Wall);
         }
         let neighbours = NeighbourList::build(&p.position, p.len(), 1.5 * l0).unwrap();
-        let mut s = StepState::<3> {
+        let mut down = SVector::<f64, D>::zeros();
+        down[1] = -1.0;
+        let mut s = StepState::<D> {
             dt: 1e-4,
-            velocity: vec![Vector3::new(0.0, -1.0, 0.0); 1]
-                .into_iter()
-                .chain(std::iter::repeat(Vector3::zeros()).take(4))
+            velocity: std::iter::once(down)
+                .chain(std::iter::repeat(SVector::zeros()).take(corners.len()))
                 .collect(),
             position: p.position.clone(),
             ..StepState::default()
         };
         mps::step::collision::collide(&p, &neighbours, &m, &mut s);
-        (s.velocity[0].y, s.collisions)
-    };
-    let (v, hits) = fall(Collision::wall_default(3));
-    let e = case.numerics.collision.restitution;
-    let ny2 = 0.01 / 0.51; // the square of the line's vertical component
-    let expected = -1.0 + 4.0 * (1.0 + e) * ny2;
-    assert!(
-        hits == 4 && (v - expected).abs() < 1e-12,
-        "{v} m/s after {hits} collisions"
-    );
-    let (v, hits) = fall(0.5);
-    assert!(v == -1.0 && hits == 0, "{v} {hits}");
+        (s.velocity[0][1], s.collisions)
+    }
+
+    for (dimension, file) in [
+        (2, "cases/dam_break_paper.toml"),
+        (3, "cases/dam_break_3d.toml"),
+    ] {
+        let path = std::path::Path::new(file);
+        let case = Case::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+        assert_eq!(
+            case.numerics.collision.wall_distance,
+            Collision::wall_default(dimension)
+        );
+        let through = |d| {
+            if dimension == 3 {
+                fall::<3>(&case, d)
+            } else {
+                fall::<2>(&case, d)
+            }
+        };
+        let (v, hits) = through(Collision::wall_default(dimension));
+        let e = case.numerics.collision.restitution;
+        let walls = 2 * (dimension - 1);
+        // the square of the line's vertical component: 0.01 over the squared distance
+        let ny2 = 0.01 / (0.01 + 0.25 * (dimension - 1) as f64);
+        let expected = -1.0 + walls as f64 * (1.0 + e) * ny2;
+        assert!(
+            hits == walls && (v - expected).abs() < 1e-12,
+            "{dimension}D: {v} m/s after {hits} collisions"
+        );
+        let (v, hits) = through(0.5);
+        assert!(v == -1.0 && hits == 0, "{dimension}D: {v} {hits}");
+    }
 }

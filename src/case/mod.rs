@@ -387,23 +387,32 @@ pub struct Collision<W = f64> {
 }
 
 impl Collision {
-    /// The fluid–wall distance that closes a wall of particles on the square lattice, in l0:
-    /// in 2D the midpoint between two neighbouring wall particles is 0.5 l0 from both, so
-    /// Koshizuka's 0.5 closes the wall; in 3D the centre of a square of four is l0/√2 ≈ 0.71 l0
-    /// from each, and a particle that the pressure fails to hold (a wall flagged free
-    /// surface under a thin, fast sheet of water) passes through it without a collision. 0.75
-    /// closes it, and stays below the 1 l0 at which fluid rests on a wall.
+    /// The fluid–wall distance that closes a wall of particles on the square lattice, in l0.
+    ///
+    /// The widest gap of the wall's lattice has its centre h = l0/2 from two wall particles in
+    /// 2D and h = l0/√2 ≈ 0.71 l0 from four in 3D. A particle aimed at that centre never comes
+    /// nearer to any of them, so a distance of h leaves the gap open where the pressure fails
+    /// to hold the fluid (a wall particle flagged free surface under a thin, fast sheet has
+    /// p = 0): with Koshizuka's 0.5, the paper's 2D dam break lost particles through its
+    /// downstream wall so, and the SPHERIC case through its floor. The default reaches such a
+    /// particle over at least l0/4 of its path on either side of the centre,
+    /// d ≥ √(h² + l0²/16): 0.6 in 2D (0.56 needed) and 0.75 in 3D. Each stays as short as
+    /// that allows, since fluid pressed against a wall at an impact collides with it too.
     ///
     /// ```
     /// use mps::case::Collision;
-    /// assert_eq!(Collision::wall_default(2), 0.5);
-    /// assert!(Collision::wall_default(3) > 0.5f64.sqrt() && Collision::wall_default(3) < 1.0);
+    /// for dimension in [2, 3] {
+    ///     let h2 = 0.25 * (dimension - 1) as f64; // the half-gap, squared
+    ///     let d = Collision::wall_default(dimension);
+    ///     assert!(d * d >= h2 + 1.0 / 16.0 - 1e-12 && d < 1.0, "{dimension}D: {d}");
+    /// }
+    /// assert_eq!(Collision::<f64>::default().wall_distance, Collision::wall_default(2));
     /// ```
     pub fn wall_default(dimension: usize) -> f64 {
         if dimension == 3 {
             0.75
         } else {
-            0.5
+            0.6
         }
     }
 }
@@ -425,7 +434,7 @@ impl Default for Collision {
         Collision {
             enabled: true,
             distance: 0.5,
-            wall_distance: 0.5,
+            wall_distance: Collision::wall_default(2),
             restitution: 0.2,
         }
     }
