@@ -179,8 +179,8 @@ fn arguments_that_are_not_utf8_are_used_or_refused_but_never_panic() {
 // -------------------------------------------------------------------- 2. a spilled probe
 
 /// A column as high as the walls in a short tank (the small dam break at l0 = 0.01 m): its
-/// upper downstream corner spills over the downstream wall at t ≈ 0.42 s; the probe `spiller`
-/// follows a particle of it.
+/// upper downstream corner spills over the downstream wall at t ≈ 0.44 s; the probe `spiller`
+/// follows the particle that leaves (the second row under the top, next to the wall).
 fn spill_case() -> String {
     let mut c = CASE[..CASE.find("[[probes]]").unwrap()].to_string();
     for (from, to) in [
@@ -199,7 +199,7 @@ kind = "fluid"
 
 [[probes]]
 name = "spiller"
-position = [0.185, 0.065]
+position = [0.195, 0.055]
 kind = "fluid"
 "#
 }
