@@ -396,8 +396,8 @@ impl Collision {
     /// p = 0): with Koshizuka's 0.5, the paper's 2D dam break lost particles through its
     /// downstream wall so, and the SPHERIC case through its floor. The default reaches such a
     /// particle over at least l0/4 of its path on either side of the centre,
-    /// d ≥ √(h² + l0²/16): 0.6 in 2D (0.56 needed) and 0.75 in 3D. Each stays as short as
-    /// that allows, since fluid pressed against a wall at an impact collides with it too.
+    /// d ≥ √(h² + l0²/16): 0.6 in 2D (0.56 rounded up) and 0.75 in 3D. Neither is longer,
+    /// since fluid pressed against a wall at an impact collides with it too.
     ///
     /// ```
     /// use mps::case::Collision;
