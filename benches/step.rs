@@ -7,8 +7,9 @@
 //! (PETSc is initialised once per process); then the size sweep (the paper's 2D geometry at
 //! about 2.5e3, 1e4, 1e5 and 1e6 particles, printed as a table of the cost per particle-step);
 //! then the scaling benchmark: the 2D and 3D cases under `mpirun -n 1` and `-n 2`, with CG and
-//! BoomerAMG and one thread per rank (`RAYON_NUM_THREADS=1`, `OMP_NUM_THREADS=1` for hypre),
-//! printing each stage's time on each rank, communication included.
+//! BoomerAMG and with block Jacobi over ICC, one thread per rank (`RAYON_NUM_THREADS=1`,
+//! `OMP_NUM_THREADS=1` for hypre), printing each stage's time on each rank, communication
+//! included.
 //!
 //! `MPS_BENCH_CASES=spheric` runs SPHERIC test 2 (the MARIN dam break on a box, a case built
 //! from parts) at its own spacing; it is not among the defaults.
@@ -16,7 +17,9 @@
 //! Environment: `MPS_BENCH_CASES=paper,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
 //! per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
 //! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_REPEAT` how often each scaling pair is
-//! run in turn, `MPS_BENCH_PETSC` runs one solver only.
+//! run in turn, `MPS_BENCH_SOLVERS` their solvers (options separated by `;`), `MPS_BENCH_AXIS`
+//! (0, 1 or 2) the axis of their slabs instead of the cost model's, `MPS_BENCH_PETSC` runs one
+//! solver only.
 
 use mps::case::Case;
 use mps::domain::Decomposition;
@@ -69,8 +72,12 @@ fn bench<const D: usize>(
 ) -> Option<(usize, f64)> {
     set_default_options(petsc, D).unwrap();
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
-        // The slabs along x, the tank's longest axis.
-        Box::new(Decomposition::new(0, &Model::<D>::new(case)))
+        // The slabs along the axis of the cost model, as `mps run` cuts them, or along
+        // `MPS_BENCH_AXIS` (0, 1 or 2).
+        let axis = std::env::var("MPS_BENCH_AXIS")
+            .ok()
+            .and_then(|a| a.parse().ok());
+        Box::new(Decomposition::new(axis, &Model::<D>::new(case)))
     } else {
         Box::new(Serial)
     };
@@ -182,8 +189,9 @@ fn sweep(petsc: &Petsc) {
     }
 }
 
-/// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, CG with
-/// BoomerAMG at every count: its preconditioner rebuilt every step, and kept for up to 10.
+/// The 2D and 3D cases under `mpirun -n N` for each rank count, one thread per rank, with the
+/// same solvers at every count: CG with BoomerAMG, its preconditioner rebuilt every step and
+/// kept for up to 10, and CG with block Jacobi over ICC.
 /// Each (case, solver) runs its rank counts in turn, `MPS_BENCH_REPEAT` times (default 1, at
 /// least 1), and a table of the ms per step and the speedups over one rank ends the output: a
 /// shared machine's speed drifts from minute to minute, so alternating the counts and taking
@@ -202,14 +210,21 @@ fn scaling() {
         .filter(|c| *c != "paper" && *c != "sweep")
         .collect();
     // BoomerAMG set up every step, and kept for up to 10 (its set-up scales worst), each with
-    // the defaults of the case's dimension (HMIS coarsening in 3D).
-    let solvers = [
-        "-ksp_type cg -pc_type hypre",
-        "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
-    ];
+    // the defaults of the case's dimension (HMIS coarsening in 3D); and ICC on each rank's
+    // block (on one rank, ICC itself), the fastest on one rank in 3D. `MPS_BENCH_SOLVERS`
+    // (options separated by `;`) picks others.
+    let solvers = std::env::var("MPS_BENCH_SOLVERS").unwrap_or_else(|_| {
+        [
+            "-ksp_type cg -pc_type hypre",
+            "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
+            "-ksp_type cg -pc_type bjacobi -sub_pc_type icc",
+        ]
+        .join(";")
+    });
+    let solvers: Vec<&str> = solvers.split(';').map(str::trim).collect();
     let mut table = Vec::new();
     for case in &cases {
-        for solver in solvers {
+        for &solver in &solvers {
             // ms per step, by repetition and rank count.
             let mut ms = vec![vec![f64::NAN; ranks.len()]; repeat];
             for row in ms.iter_mut() {

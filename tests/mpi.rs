@@ -226,6 +226,74 @@ fn the_3d_case_on_two_ranks_agrees_with_one_in_every_step() {
         return;
     }
     agree("3d", &committed("dam_break_3d.toml"), "20", &[1, 2]);
+    // Cut along its length instead of across its width (the cost model's choice, below).
+    agree_with(
+        "3d-x",
+        &committed("dam_break_3d.toml"),
+        "20",
+        &[1, 2],
+        &["--slab-axis", "x"],
+    );
+}
+
+/// The run says which axis it cut along: the cost model takes z across the 3D dam break's
+/// width, where both ranks get a like share of fluid and walls, and x along the 2D one (y is
+/// along gravity). An axis that the case has not is refused before anything is written.
+#[test]
+fn the_slabs_are_cut_along_the_axis_of_the_cost_model_or_the_one_asked_for() {
+    let _job = one_job();
+    if !mpirun_available() {
+        return;
+    }
+    let root = fresh_dir("mpi", "axis");
+    let runs = [
+        ("dam_break_3d.toml", &[][..], "slabs along z"),
+        ("dam_break_paper.toml", &[][..], "slabs along x"),
+        (
+            "dam_break_3d.toml",
+            &["--slab-axis", "y"][..],
+            "slabs along y",
+        ),
+    ];
+    for (k, (case, extra, says)) in runs.into_iter().enumerate() {
+        let out = root.join(format!("run{k}"));
+        let case = case_file(&root, case, &committed(case));
+        let args = [
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ][..],
+            &["--max-steps", "1"],
+            extra,
+            &SOLVER[..],
+        ]
+        .concat();
+        let o = mpirun(2, &args);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains(says), "{says}: {}", text(&o));
+    }
+    let out = root.join("refused");
+    let case = case_file(&root, "paper.toml", &committed("dam_break_paper.toml"));
+    let o = mpirun(
+        2,
+        &[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--slab-axis",
+            "z",
+        ],
+    );
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("--slab-axis z: the case is 2D"),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.exists(), "nothing is written");
 }
 
 /// A small dam break on 7 ranks: the slabs over the column are thinner than the halo (which

@@ -87,8 +87,23 @@ pub struct RunArgs {
     /// One log line per step.
     #[arg(short, long)]
     verbose: bool,
+    /// Under MPI, the axis the slabs of particles are cut along: `auto` takes the one across
+    /// gravity that a cost model of the step finds quickest (across the width of the 3D dam
+    /// break, along the length of a 2D one).
+    #[arg(long, value_enum, default_value_t = SlabAxis::Auto)]
+    slab_axis: SlabAxis,
     #[command(flatten)]
     limits: LimitArgs,
+}
+
+/// The axis of the slabs under MPI.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SlabAxis {
+    /// Chosen by the cost model (`mps::domain::axis`).
+    Auto,
+    X,
+    Y,
+    Z,
 }
 
 pub fn run(petsc: &Petsc, args: &RunArgs, petsc_args: &[String]) -> anyhow::Result<ExitCode> {
@@ -133,15 +148,24 @@ fn resolve(args: &RunArgs) -> Result<(Case, PathBuf, bool), mps::case::CaseError
     Ok((case, dir, false))
 }
 
-/// The step's view of the other ranks: a slab decomposition along the tank's longest axis
-/// under MPI, none on one process.
-fn exchange<const D: usize>(petsc: &Petsc, case: &Case) -> Box<dyn Exchange<D>> {
+/// The step's view of the other ranks: a slab decomposition along `axis` under MPI, none on
+/// one process. An axis the case has not (z in 2D) is refused.
+fn exchange<const D: usize>(
+    petsc: &Petsc,
+    case: &Case,
+    axis: SlabAxis,
+) -> anyhow::Result<Box<dyn Exchange<D>>> {
+    let axis = match axis {
+        SlabAxis::Auto => None,
+        SlabAxis::X => Some(0),
+        SlabAxis::Y => Some(1),
+        SlabAxis::Z if D == 3 => Some(2),
+        SlabAxis::Z => anyhow::bail!("--slab-axis z: the case is 2D; give x, y or auto"),
+    };
     if petsc.size() == 1 {
-        return Box::new(Serial);
+        return Ok(Box::new(Serial));
     }
-    let tank = &mps::model::geometry::extent(case);
-    let axis = (0..D).fold(0, |a, d| if tank[d] > tank[a] { d } else { a });
-    Box::new(Decomposition::new(axis, &Model::<D>::new(case)))
+    Ok(Box::new(Decomposition::new(axis, &Model::<D>::new(case))))
 }
 
 /// `r` on every rank: an error of one (rank 0's, preparing the folder, say) stops all.
@@ -185,7 +209,7 @@ fn run_case<const D: usize>(
             petsc.size()
         );
     }
-    let mut x = exchange::<D>(petsc, case);
+    let mut x = exchange::<D>(petsc, case, args.slab_axis)?;
 
     // Everything that can be refused is checked before anything is written. The folder's lock
     // is taken before anything in it is touched, and held to the end: one run per folder.
@@ -249,6 +273,14 @@ fn run_case<const D: usize>(
         let rec = Recorder::create(plan, case, &mut sim, &probes)?;
         (sim, rec, record, lock)
     };
+    if petsc.size() > 1 && root && !args.quiet {
+        let axis = sim.exchange().layout().first().map_or(0, |&a| a as usize);
+        eprintln!(
+            "note: {} MPI ranks, in slabs along {} (--slab-axis)",
+            petsc.size(),
+            ["x", "y", "z"][axis.min(2)]
+        );
+    }
     record.case = serde_json::to_value(case)?;
     record.petsc_options = petsc_args.to_vec();
     if root {

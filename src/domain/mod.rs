@@ -1,5 +1,5 @@
 //! The decomposition of a run over MPI ranks: each rank owns the particles of a slab of space
-//! along the tank's longest axis, keeps copies of its neighbours' particles near its slab (the
+//! along one axis (chosen by a cost model of the step, [`axis`]), keeps copies of its neighbours' particles near its slab (the
 //! halo), refreshes them between the stages of the step, hands particles that cross into
 //! another slab to their new owner after every step, and moves the cuts when the work has
 //! drifted apart. [`Decomposition`] is the step's [`Exchange`] under MPI.
@@ -42,7 +42,14 @@
 //! stage and in every iteration of the solve (docs/performance.md has the figures). The slabs
 //! are cut to equal work ([`slabs::balanced_cuts`]) at the start, and again whenever the
 //! largest rank's work exceeds the mean by more than [`REBALANCE`].
+//!
+//! Equal work in all is not equal work in each stage: the pressure rows weigh a wall particle
+//! as much as a fluid one. Slabs along a dam break's length give one rank the column and the
+//! other the walls, and each waits for the other in turn, stage by stage. So the axis is the
+//! one across gravity whose slabs a cost model of the stages finds quickest ([`axis`]): across
+//! the width of a 3D tank, where every rank gets a like share of fluid and walls.
 
+pub mod axis;
 pub mod slabs;
 
 use std::time::Instant;
@@ -111,6 +118,8 @@ pub struct Decomposition {
     size: usize,
     /// The axis of the slabs.
     axis: usize,
+    /// The axes [`Exchange::adopt`] may choose among (one: the axis asked for).
+    candidates: Vec<usize>,
     /// The search radius R, m: the halo's width.
     halo_width: f64,
     /// The work of each kind of particle.
@@ -154,16 +163,22 @@ fn displacements(counts: &[i32]) -> Vec<i32> {
 
 impl Decomposition {
     /// The decomposition of a run of `model` over the ranks of MPI_COMM_WORLD (MPI must be
-    /// initialised, by PETSc), in slabs along `axis`, with a halo as wide as the model's
-    /// search radius.
-    pub fn new<const D: usize>(axis: usize, model: &Model<D>) -> Decomposition {
+    /// initialised, by PETSc), in slabs along `axis`, or, with `None`, along the axis across
+    /// gravity that [`axis::best_axis`] finds quickest for the particles first adopted; with a
+    /// halo as wide as the model's search radius.
+    pub fn new<const D: usize>(axis: Option<usize>, model: &Model<D>) -> Decomposition {
         let world = SimpleCommunicator::world();
         let (rank, size) = (world.rank() as usize, world.size() as usize);
+        let candidates = match axis {
+            Some(a) => vec![a.min(D - 1)],
+            None => axis::across_gravity(&model.gravity),
+        };
         Decomposition {
             world,
             rank,
             size,
-            axis,
+            axis: candidates[0],
+            candidates,
             halo_width: model.search_radius,
             work: Work::of(model),
             cuts: vec![f64::INFINITY; size.saturating_sub(1)],
@@ -174,6 +189,11 @@ impl Decomposition {
             reuse: None,
             seconds: 0.0,
         }
+    }
+
+    /// The axis of the slabs (0 for x, 1 for y, 2 for z).
+    pub fn axis(&self) -> usize {
+        self.axis
     }
 
     /// The cuts along the axis.
@@ -521,11 +541,23 @@ impl<const D: usize> Exchange<D> for Decomposition {
     ) {
         let t = Instant::now();
         particles.drop_halo();
-        // Every rank holds every particle: each cuts alike (no histogram needs adding up) and
-        // keeps its own slab.
+        // Every rank holds every particle: each chooses and cuts alike (no histogram needs
+        // adding up) and keeps its own slab.
+        let reused = self.reuse.take();
+        self.axis = match &reused {
+            Some(layout) => layout[0] as usize,
+            None if self.candidates.len() > 1 => axis::best_axis(
+                particles,
+                self.size,
+                &self.candidates,
+                &self.work,
+                self.halo_width,
+            ),
+            None => self.candidates[0],
+        };
         let (points, (lo, hi)) = self.points(particles);
-        self.cuts = match self.reuse.take() {
-            Some(cuts) => cuts,
+        self.cuts = match reused {
+            Some(layout) => layout[1..].to_vec(),
             None => slabs::balanced_cuts(&points, self.size, (lo, hi), &mut |_| ()),
         };
         let mine: Vec<bool> = points
@@ -564,13 +596,18 @@ impl<const D: usize> Exchange<D> for Decomposition {
         self.seconds += t.elapsed().as_secs_f64();
     }
 
+    /// The axis, then the cuts.
     fn layout(&self) -> Vec<f64> {
-        self.cuts.clone()
+        std::iter::once(self.axis as f64)
+            .chain(self.cuts.iter().copied())
+            .collect()
     }
 
+    /// Taken when it has this rank count's cuts, along an axis this run may cut along.
     fn reuse_layout(&mut self, layout: &[f64]) {
-        let fits = layout.len() + 1 == self.size
-            && layout.windows(2).all(|w| w[0] <= w[1])
+        let fits = layout.len() == self.size
+            && self.candidates.iter().any(|&a| a as f64 == layout[0])
+            && layout[1..].windows(2).all(|w| w[0] <= w[1])
             && layout.iter().all(|c| !c.is_nan());
         self.reuse = fits.then(|| layout.to_vec());
     }
