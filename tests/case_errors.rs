@@ -96,7 +96,7 @@ fn the_good_case_is_accepted() {
     let s = accepted("good", "good.toml", GOOD);
     assert!(s.contains("200 fluid"), "{s}");
     assert!(
-        s.contains("memory: about 40.5 MB at the peak (estimated; "),
+        s.contains("memory: about 40.4 MB at the peak (estimated; "),
         "{s}"
     );
 }

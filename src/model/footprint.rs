@@ -61,9 +61,10 @@ pub fn peak_bytes(case: &Case, counts: &Counts) -> f64 {
     let search = (r.max() + n.neighbour_skin) * n.l0;
     let grid_cells = 2.0 * INDEX * geometry::grid_cells(case, 0.5 * search);
 
-    // The neighbour lists (u32 indices, with the eighth more that they reserve): fluid
-    // particles at the viscous radius, fluid and wall particles at the pressure operators'
-    // (with its skin), the latter with a pair weight per distinct pressure kernel.
+    // The neighbour lists (u32 indices, with the eighth more that they reserve): fluid and
+    // wall particles at the pressure operators' radius (with its skin), with a pair weight
+    // per distinct pressure kernel. The viscous term's neighbours are found in the grid as it
+    // goes, and never stored.
     let slack = 1.125;
     let pressure = r
         .number_density
@@ -74,9 +75,8 @@ pub fn peak_bytes(case: &Case, counts: &Counts) -> f64 {
     let mut kernels = vec![r.number_density, r.laplacian, r.gradient];
     kernels.sort_by(f64::total_cmp);
     kernels.dedup();
-    let long = fluid * ball(r.viscosity.max(pressure)) + wall * ball(pressure);
     let short = unknowns * ball(pressure);
-    let lists = INDEX * slack * (long + short) + F64 * kernels.len() as f64 * short;
+    let lists = INDEX * slack * short + F64 * kernels.len() as f64 * short;
 
     // The PPE: one row per unknown, a column index and a value per neighbour within the
     // Laplacian's radius and the diagonal (PETSc shares the arrays), the preconditioner, the

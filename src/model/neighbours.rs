@@ -3,8 +3,10 @@
 //! Space is cut into cubic cells half as wide as the search radius; particles are counting-sorted
 //! into cells, so each particle's neighbours lie in the `5^D` cells around its own. The build is
 //! O(N) and parallel (rayon); one search at the largest radius in use serves every operator:
-//! it gives the long list and, in the same pass, the short list at a smaller radius, and each
-//! operator then keeps the neighbours inside its own radius.
+//! it gives the lists at the search's radius or, in the same pass, a short list at a smaller
+//! one, and each operator then keeps the neighbours inside its own radius. The search's grid
+//! ([`Grid`]) finds a particle's neighbours again at any radius up to the search's without a
+//! stored list, for an operator that reads them once (the viscous term's long list).
 //!
 //! The order of every neighbour list is fixed by the cell scan (cells in lexicographic order,
 //! particles within a cell by index), whatever the number of threads, so every sum over
@@ -138,7 +140,8 @@ impl NeighbourList {
     /// with `short = Some((list, r_short))`, fills `list` in the same pass with the short list
     /// of the neighbours closer than `r_short` (≤ `radius`), in the same order: what
     /// [`NeighbourList::within`] would cut from this list. On an error both lists are left
-    /// empty.
+    /// empty. Returns the search's cell grid, which finds any particle's neighbours again
+    /// without a stored list ([`Grid::neighbours`]).
     ///
     /// ```
     /// use mps::model::neighbours::NeighbourList;
@@ -157,7 +160,7 @@ impl NeighbourList {
         radius: f64,
         radius_of: impl Fn(usize) -> f64 + Sync,
         short: Option<(&mut NeighbourList, f64)>,
-    ) -> Result<(), NeighbourError> {
+    ) -> Result<Grid<D>, NeighbourError> {
         assert!(radius > 0.0 && n_query <= positions.len());
         let mut empty = NeighbourList::default();
         let (short, r_short) = match short {
@@ -216,19 +219,7 @@ impl NeighbourList {
                     let ri = radius_of(i).min(radius);
                     if ri > 0.0 {
                         let r2 = ri * ri;
-                        // The cells within reach of this particle's own radius (3 a side
-                        // for a wall particle's short radius, up to 5 for the long one), scanned
-                        // as runs along the last axis, in the grid's order.
-                        let (lo, hi) = grid.reach(&pi, ri);
-                        let mut s = lo;
-                        loop {
-                            // In 3D each run is cut to the sphere's chord through it; in 2D
-                            // the runs are short and the cut costs more than it saves.
-                            let run = if D >= 3 {
-                                grid.run_within(&s, (lo[D - 1], hi[D - 1]), &pi, r2)
-                            } else {
-                                grid.run(&s, hi[D - 1])
-                            };
+                        grid.for_each_run(&pi, ri, |run| {
                             room(&mut long.indices, a + run.len());
                             room(&mut near.indices, b + run.len());
                             // Without branches: whether a candidate is in is a coin toss the
@@ -244,10 +235,7 @@ impl NeighbourList {
                                 nb[b] = j;
                                 b += (inside & (d2 < rs2)) as usize;
                             }
-                            if !next_row(&mut s, &lo, &hi) {
-                                break;
-                            }
-                        }
+                        });
                     }
                     long.offsets.push(a as u32);
                     near.offsets.push(b as u32);
@@ -257,7 +245,10 @@ impl NeighbourList {
                 long.trim();
                 near.trim();
             });
-        Ok(())
+        Ok(Grid {
+            cells: grid,
+            radius,
+        })
     }
 
     /// Empties the list and sizes it for `n_chunks` chunks, keeping their storage.
@@ -423,6 +414,52 @@ fn room(v: &mut Vec<u32>, len: usize) {
     }
 }
 
+/// The cell grid of a search, kept so that an operator can walk a particle's neighbours at a
+/// radius up to the search's without a stored list: the viscous term's long list is the
+/// largest structure of a 3D step, and it is read once.
+pub struct Grid<const D: usize> {
+    cells: CellGrid<D>,
+    radius: f64,
+}
+
+impl<const D: usize> Grid<D> {
+    /// The particles other than `i` closer than `r` (at most the search's radius) to `p`, the
+    /// position of particle `i` at the search: the list that a [`NeighbourList::rebuild`] at
+    /// `r` gives particle `i`, in its order, written into `buf` (which keeps its length from
+    /// call to call, so that it is zero-filled only as it grows).
+    ///
+    /// ```
+    /// use mps::model::neighbours::NeighbourList;
+    /// use nalgebra::Vector2;
+    /// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(0.5, 0.0), Vector2::new(0.9, 0.0)];
+    /// let mut short = NeighbourList::default();
+    /// let grid = short.rebuild(&p, 3, 1.0, |_| 0.6, None).unwrap();
+    /// let mut buf = Vec::new();
+    /// assert_eq!(short.of(0), &[1]);
+    /// assert_eq!(grid.neighbours(0, &p[0], 1.0, &mut buf), &[1, 2]);
+    /// ```
+    pub fn neighbours<'b>(
+        &self,
+        i: usize,
+        p: &VecD<D>,
+        r: f64,
+        buf: &'b mut Vec<u32>,
+    ) -> &'b [u32] {
+        assert!(r <= self.radius);
+        let (g, r2) = (&self.cells, r * r);
+        let mut a = 0;
+        g.for_each_run(p, r, |run| {
+            room(buf, a + run.len());
+            // Branchless, as in the search.
+            for (&j, pj) in g.sorted[run.clone()].iter().zip(&g.position[run]) {
+                buf[a] = j;
+                a += ((pj - p).norm_squared() < r2 && j as usize != i) as usize;
+            }
+        });
+        &buf[..a]
+    }
+}
+
 /// Particles counting-sorted into cubic cells.
 struct CellGrid<const D: usize> {
     origin: VecD<D>,
@@ -524,6 +561,28 @@ impl<const D: usize> CellGrid<D> {
         c.iter()
             .zip(&self.dims)
             .fold(0, |idx, (&c, &n)| idx * n + c)
+    }
+
+    /// Calls `f` with each run of `sorted` that may hold a particle closer than `r` to `p`, in
+    /// the scan's order (rows of cells in lexicographic order, each along the last axis).
+    #[inline]
+    fn for_each_run(&self, p: &VecD<D>, r: f64, mut f: impl FnMut(std::ops::Range<usize>)) {
+        // The cells within reach (3 a side for a wall particle's short radius, up to 5 for the
+        // long one), scanned as runs along the last axis. In 3D each run is cut to the
+        // sphere's chord through it; in 2D the runs are short and the cut costs more than it
+        // saves.
+        let (lo, hi) = self.reach(p, r);
+        let mut s = lo;
+        loop {
+            f(if D >= 3 {
+                self.run_within(&s, (lo[D - 1], hi[D - 1]), p, r * r)
+            } else {
+                self.run(&s, hi[D - 1])
+            });
+            if !next_row(&mut s, &lo, &hi) {
+                return;
+            }
+        }
     }
 
     /// The cells, per axis from `lo` to `hi` (inclusive), that may hold a particle closer to
@@ -675,14 +734,15 @@ mod tests {
         let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
         // Two rebuilds: the second reuses the first's storage and must give the same lists.
         for _ in 0..2 {
-            long.rebuild(
-                &pts,
-                n - 7,
-                radius,
-                |i| if i % 3 == 0 { 0.5 * radius } else { radius },
-                Some((&mut short, r_short)),
-            )
-            .unwrap();
+            let search = long
+                .rebuild(
+                    &pts,
+                    n - 7,
+                    radius,
+                    |i| if i % 3 == 0 { 0.5 * radius } else { radius },
+                    Some((&mut short, r_short)),
+                )
+                .unwrap();
             let grid = CellGrid::new(&pts, 0.5 * radius).unwrap();
             let key = |j: u32| (grid.linear(&grid.cell_coords(&pts[j as usize])), j);
             let cut = long.within(&pts, r_short);
@@ -696,6 +756,17 @@ mod tests {
                 want.sort_by_key(|&j| key(j));
                 assert_eq!(got, &want[..], "particle {i}");
                 assert_eq!(short.of(i), cut.of(i), "particle {i}");
+                // The search's grid finds the same neighbours, in the same order, at both radii.
+                let mut buf = vec![7; 3];
+                let near = search.neighbours(i, &pts[i], ri, &mut buf).to_vec();
+                assert_eq!(near, want, "particle {i}, from the grid");
+                let cut_short: Vec<u32> = want
+                    .iter()
+                    .copied()
+                    .filter(|&j| (pts[j as usize] - pts[i]).norm() < r_short)
+                    .collect();
+                let near = search.neighbours(i, &pts[i], r_short, &mut buf);
+                assert_eq!(near, &cut_short[..], "particle {i}, at the short radius");
             }
             assert!(long.total() > 10 * n && short.total() > n);
         }

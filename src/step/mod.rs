@@ -20,7 +20,7 @@ pub mod timestep;
 
 use crate::case::{Case, GradientForm};
 use crate::model::geometry;
-use crate::model::neighbours::{NeighbourError, NeighbourList, PairValues};
+use crate::model::neighbours::{Grid, NeighbourError, NeighbourList, PairValues};
 use crate::model::operators::{pair_weights, Kernel};
 use crate::model::particles::{Kind, Particles, VecD};
 use crate::model::Model;
@@ -179,7 +179,7 @@ pub struct Simulation<const D: usize> {
     /// Wall time per phase, summed over the steps.
     pub timers: Timers,
     bounds: Bounds<D>,
-    lists: Lists,
+    lists: Lists<D>,
     /// The other ranks ([`Serial`] on one process).
     exchange: Box<dyn Exchange<D>>,
 }
@@ -198,25 +198,30 @@ impl<const D: usize> std::fmt::Debug for Simulation<D> {
 }
 
 /// The neighbour lists and pair weights, kept from step to step so that their storage is
-/// reused.
-#[derive(Clone, Default)]
-struct Lists {
-    /// At the search radius (fluid particles; the pressure radius for wall particles).
-    long: NeighbourList,
-    /// At the pressure operators' radius.
+/// reused, and the search's cell grid until the viscous term has walked it.
+struct Lists<const D: usize> {
+    /// The search's grid: the viscous term finds the fluid particles' neighbours at its
+    /// radius in it, so that their long lists are never stored.
+    grid: Option<Grid<D>>,
+    /// At the pressure operators' radius (fluid and wall particles).
     short: NeighbourList,
     /// The pair weights of the short list at r*.
     weights: PairWeights,
 }
 
-impl std::fmt::Debug for Lists {
+impl<const D: usize> Default for Lists<D> {
+    fn default() -> Self {
+        Lists {
+            grid: None,
+            short: NeighbourList::default(),
+            weights: PairWeights::default(),
+        }
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Lists<D> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "Lists {{ long: {} entries, short: {} entries }}",
-            self.long.total(),
-            self.short.total()
-        )
+        write!(f, "Lists {{ short: {} entries }}", self.short.total())
     }
 }
 
@@ -415,7 +420,7 @@ impl<const D: usize> Simulation<D> {
 
     /// What a stage reads (the model, the particles at the step's start) and what it may
     /// change (the neighbour lists, the timers), borrowed apart.
-    fn parts(&mut self) -> (&Model<D>, &Particles<D>, &mut Lists, &mut Timers) {
+    fn parts(&mut self) -> (&Model<D>, &Particles<D>, &mut Lists<D>, &mut Timers) {
         (
             &self.model,
             &self.particles,
@@ -436,40 +441,42 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// One neighbour search, at the largest radius plus a skin, serves every operator: the
-    /// viscous term walks the long list, the pressure operators a short one cut from it.
+    /// One neighbour search, on a grid for the largest radius plus a skin, serves every
+    /// operator: the pressure operators walk its short lists, the viscous term its grid.
     ///
-    /// Only fluid particles need the long list (viscosity), wall particles the short one, and
-    /// dummy particles none: no operator is evaluated at them. The viscous term is evaluated at
-    /// the positions of the search, so the fluid particles' long list needs no skin: it stops at
-    /// the viscous radius (or the short list's, if larger), while the grid keeps the search
-    /// radius, and so the order of every list.
+    /// Fluid and wall particles get a short list (the pressure operators and the collisions),
+    /// dummy particles none: no operator is evaluated at them. The viscous term, evaluated at
+    /// the positions of the search, finds each fluid particle's neighbours in the grid as it
+    /// goes ([`explicit::predict`]): a stored long list would be the largest structure of a 3D
+    /// step, read once.
     fn neighbour_search(&mut self, _: &mut StepState<D>) -> Result<(), StepErrorKind> {
         let (m, p, lists, timers) = self.parts();
-        let fluid_radius = m.viscous.re.max(m.pressure_search_radius);
         lists.weights.clear();
+        lists.grid = None;
         let found = timers
             .time(Phase::NeighbourSearch, || {
-                lists.long.rebuild(
+                lists.short.rebuild(
                     &p.position,
                     p.n_owned,
                     m.search_radius,
                     |i| match p.kind[i] {
-                        Kind::Fluid => fluid_radius,
-                        Kind::Wall => m.pressure_search_radius,
+                        Kind::Fluid | Kind::Wall => m.pressure_search_radius,
                         Kind::Dummy => 0.0,
                     },
-                    Some((&mut lists.short, m.pressure_search_radius)),
+                    None,
                 )
             })
+            .map(|grid| lists.grid = Some(grid))
             .map_err(StepErrorKind::Neighbours);
         self.agreed(found)
     }
 
-    /// (1) The explicit part: viscosity (Eq. 6 at the velocity radius) and gravity.
+    /// (1) The explicit part: viscosity (Eq. 6 at the velocity radius) and gravity. The grid
+    /// is dropped after it, before the PPE's matrix and preconditioner are made.
     fn explicit_part(&mut self, s: &mut StepState<D>) -> Result<(), StepErrorKind> {
         let (m, p, lists, timers) = self.parts();
-        timers.time(Phase::Explicit, || explicit::predict(p, &lists.long, m, s));
+        let grid = lists.grid.take().expect("the search's grid");
+        timers.time(Phase::Explicit, || explicit::predict(p, &grid, m, s));
         Ok(())
     }
 
