@@ -21,7 +21,7 @@
 //! refresh of the step and sits in the cell grid).
 
 use super::slabs::{balanced_cuts, owner};
-use super::Work;
+use super::{extent, Work};
 use crate::model::particles::{Kind, Particles, VecD};
 
 /// A pressure row's cost in units of a fluid particle's neighbour work. Measured on the 3D dam
@@ -47,9 +47,12 @@ pub fn slab_cost<const D: usize>(
     let points: Vec<(f64, f64)> = (0..n)
         .map(|i| (p.position[i][axis], work.of_kind(p.kind[i])))
         .collect();
-    let lo = points.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
-    let hi = points.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
-    let cuts = balanced_cuts(&points, ranks, (lo, hi), &mut |_| ());
+    let cuts = balanced_cuts(
+        &points,
+        ranks,
+        extent(points.iter().map(|x| x.0)),
+        &mut |_| (),
+    );
     let mut w = vec![0.0; ranks];
     let mut rows = vec![0.0; ranks];
     let mut extent = vec![(f64::INFINITY, f64::NEG_INFINITY); ranks];

@@ -1,8 +1,8 @@
 //! The decomposition of a run over MPI ranks: each rank owns the particles of a slab of space
-//! along one axis (chosen by a cost model of the step, [`axis`]), keeps copies of its neighbours' particles near its slab (the
-//! halo), refreshes them between the stages of the step, hands particles that cross into
-//! another slab to their new owner after every step, and moves the cuts when the work has
-//! drifted apart. [`Decomposition`] is the step's [`Exchange`] under MPI.
+//! along one axis (chosen by a cost model of the step, [`axis`]), keeps copies of its
+//! neighbours' particles near its slab (the halo), refreshes them between the stages of the
+//! step, hands particles that cross into another slab to their new owner after every step, and
+//! moves the cuts when the work has drifted apart. [`Decomposition`] is the step's [`Exchange`] under MPI.
 //!
 //! # Communication
 //!
@@ -189,11 +189,6 @@ impl Decomposition {
             reuse: None,
             seconds: 0.0,
         }
-    }
-
-    /// The axis of the slabs (0 for x, 1 for y, 2 for z).
-    pub fn axis(&self) -> usize {
-        self.axis
     }
 
     /// The cuts along the axis.

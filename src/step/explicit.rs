@@ -22,8 +22,8 @@ pub fn predict<const D: usize>(
     s: &mut StepState<D>,
 ) {
     let dt = s.dt;
-    // The radius of the list the term once walked (the short list's, if larger): the same
-    // neighbours in the same order, so the same sums.
+    // The fluid particles' radius: the viscous one, or the pressure lists' if larger (the
+    // weight drops what lies beyond the viscous one).
     let radius = m.viscous.re.max(m.pressure_search_radius);
     // One pass: each particle's u* and r* together, its neighbours in a buffer of the task's.
     (s.velocity, s.position) = (0..p.len())
