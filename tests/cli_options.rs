@@ -3,6 +3,7 @@
 
 use std::collections::HashMap;
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 const MPS: &str = env!("CARGO_BIN_EXE_mps");
 
@@ -316,9 +317,15 @@ fn every_preconditioner_survives_the_changing_matrix_of_a_run() {
 /// `-ksp_view` of one step of `case` with BoomerAMG and `extra` options: the KSP's tolerance
 /// and the hierarchy's coarsening, as PETSc prints them (words joined by single spaces).
 fn boomeramg_view(case: &str, extra: &[&str]) -> String {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
     let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("cli-boomeramg")
-        .join(case.replace('/', "_"));
+        // A folder per call: the tests that call this run at once, some with the same case.
+        .join(format!(
+            "{}-{}",
+            CALLS.fetch_add(1, Ordering::Relaxed),
+            case.replace('/', "_")
+        ));
     let _ = std::fs::remove_dir_all(&out);
     let mut args = vec![
         "run",
@@ -362,4 +369,26 @@ fn boomeramg_gets_hmis_and_a_tighter_tolerance_in_3d_unless_told_otherwise() {
     let v = boomeramg_view("cases/dam_break_paper.toml", &[]);
     assert!(v.contains("Coarsen type Falgout"), "{v}");
     assert!(v.contains("relative=1e-08"), "{v}");
+}
+
+#[test]
+fn boomeramg_smooths_forward_down_and_backward_up_unless_told_otherwise() {
+    for case in ["cases/dam_break_paper.toml", "cases/dam_break_3d.toml"] {
+        let v = boomeramg_view(case, &[]);
+        assert!(v.contains("Relax down SOR/Jacobi"), "{case}: {v}");
+        assert!(v.contains("Relax up backward-SOR/Jacobi"), "{case}: {v}");
+    }
+    // A relaxation the user names for one direction leaves the other to hypre, not to us.
+    let v = boomeramg_view(
+        "cases/dam_break_paper.toml",
+        &["-pc_hypre_boomeramg_relax_type_all", "Chebyshev"],
+    );
+    assert!(v.contains("Relax down Chebyshev"), "{v}");
+    assert!(v.contains("Relax up Chebyshev"), "{v}");
+    let v = boomeramg_view(
+        "cases/dam_break_paper.toml",
+        &["-pc_hypre_boomeramg_relax_type_up", "Chebyshev"],
+    );
+    assert!(v.contains("Relax down symmetric-SOR/Jacobi"), "{v}");
+    assert!(v.contains("Relax up Chebyshev"), "{v}");
 }

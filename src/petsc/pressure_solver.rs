@@ -112,12 +112,23 @@ impl From<PetscError> for PressureError {
     }
 }
 
+/// BoomerAMG's smoother for the PPE in 2D and 3D, set where the user gives no
+/// `-pc_hypre_boomeramg_relax_type_*`: one forward hybrid Gauss–Seidel sweep on the way down and
+/// one backward sweep on the way up. The V-cycle stays symmetric, as CG needs, since each
+/// smoother is the other's adjoint; PETSc's default, symmetric-SOR/Jacobi, sweeps forward and
+/// back at every level in both directions, twice the work, for about the same iterations
+/// (docs/performance.md).
+pub const BOOMERAMG_SMOOTHER: [(&str, &str); 2] = [
+    ("-pc_hypre_boomeramg_relax_type_down", "SOR/Jacobi"),
+    ("-pc_hypre_boomeramg_relax_type_up", "backward-SOR/Jacobi"),
+];
+
 /// BoomerAMG's options for the PPE of a 3D case, each set where the user gives none: HMIS
 /// coarsening, extended+i interpolation with at most 4 entries a row, aggressive coarsening
 /// on the first level, and a relative tolerance of 1e-9. Hypre's default (Falgout coarsening)
 /// builds a hierarchy of much higher complexity on the 3D pressure matrix; these options take
 /// more iterations but less time, and at the tighter tolerance their pressure is as close to
-/// the converged one as Falgout's at 1e-8 (docs/performance.md). In 2D the default is the
+/// the converged one as Falgout's at 1e-8 (docs/performance.md). In 2D hypre's coarsening is the
 /// faster, and is kept.
 pub const BOOMERAMG_3D: [(&str, &str); 5] = [
     ("-pc_hypre_boomeramg_coarsen_type", "HMIS"),
@@ -131,7 +142,7 @@ pub const BOOMERAMG_3D: [(&str, &str); 5] = [
 /// incomplete Cholesky, a relative tolerance of 1e-8 and an iteration cap. PETSc's ICC is
 /// sequential: under MPI the preconditioner defaults to BoomerAMG (block Jacobi with ICC blocks
 /// where this PETSc has no hypre), and the choice made is returned, for the run to say so.
-/// BoomerAMG in 3D, chosen or by default, gets [`BOOMERAMG_3D`].
+/// BoomerAMG, chosen or by default, gets [`BOOMERAMG_SMOOTHER`], and in 3D [`BOOMERAMG_3D`].
 ///
 /// The options database is the process's: a process that runs cases of both dimensions keeps
 /// the 3D options once it has set them.
@@ -151,9 +162,22 @@ pub fn set_default_options(
         petsc.set_default("-sub_pc_type", "icc")?;
         note = Some("block Jacobi with ICC blocks (-pc_type bjacobi -sub_pc_type icc)");
     }
-    if dimension == 3 && petsc.get_string("-pc_type")?.as_deref() == Some("hypre") {
-        for (name, value) in BOOMERAMG_3D {
-            petsc.set_default(name, value)?;
+    if petsc.get_string("-pc_type")?.as_deref() == Some("hypre") {
+        // A relaxation the user names for any direction is theirs for all: `_all` would be
+        // overridden by our `_down` and `_up`.
+        let mut user_relaxes = false;
+        for dir in ["all", "down", "up"] {
+            user_relaxes |= petsc.has_option(&format!("-pc_hypre_boomeramg_relax_type_{dir}"))?;
+        }
+        if !user_relaxes {
+            for (name, value) in BOOMERAMG_SMOOTHER {
+                petsc.set_default(name, value)?;
+            }
+        }
+        if dimension == 3 {
+            for (name, value) in BOOMERAMG_3D {
+                petsc.set_default(name, value)?;
+            }
         }
     }
     petsc.set_default("-ksp_rtol", "1e-8")?;
