@@ -19,7 +19,8 @@
 //! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_REPEAT` how often each scaling pair is
 //! run in turn, `MPS_BENCH_SOLVERS` their solvers (options separated by `;`), `MPS_BENCH_AXIS`
 //! (0, 1 or 2) the axis of their slabs instead of the cost model's, `MPS_BENCH_PETSC` runs one
-//! solver only.
+//! solver only, `MPS_BENCH_FROM` the flow time (s, default 0.02) that the large 2D case's
+//! warm-up reaches before it is timed, so that it is timed in the collapse, not at rest.
 
 use mps::case::Case;
 use mps::domain::Decomposition;
@@ -62,13 +63,15 @@ fn rss_bytes() -> f64 {
         .map_or(0.0, |k| k * 1024.0)
 }
 
-/// Runs `steps` steps of `case` after a warm-up and prints the figures; returns the particles
-/// and the wall seconds per step (on rank 0; `None` on the others).
+/// Runs `steps` steps of `case` after a warm-up of at least `steps / 5` steps that reaches the
+/// flow time `from` (s), and prints the figures; returns the particles and the wall seconds
+/// per step (on rank 0; `None` on the others).
 fn bench<const D: usize>(
     petsc: &Petsc,
     name: &str,
     case: &Case,
     steps: usize,
+    from: f64,
 ) -> Option<(usize, f64)> {
     set_default_options(petsc, D).unwrap();
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
@@ -86,11 +89,14 @@ fn bench<const D: usize>(
     let mut solver = PetscPressureSolver::new(petsc).unwrap();
     // A first stretch to leave the start-up (particles at rest, dt at its cap) behind.
     let warm = (steps / 5).max(2);
-    for _ in 0..warm {
+    let mut done = 0;
+    while done < warm || sim.time < from {
         let dt = sim.stable_dt();
         sim.step(&mut solver, dt).expect("a stable run");
+        done += 1;
     }
     sim.timers = Timers::default();
+    let start = sim.time;
     let t = Instant::now();
     let (mut its, mut setups) = (0, 0);
     for _ in 0..steps {
@@ -121,7 +127,8 @@ fn bench<const D: usize>(
         return None;
     }
     println!(
-        "{name}: {D}D, {n} particles ({fluid} fluid), {ranks} rank(s), {steps} steps, {ksp}+{pc}: {:.3e} particle-steps/s, {:.2} ms/step, mean KSP iterations {:.1}, PC set-ups per 100 steps {:.0}, peak RSS {:.0} bytes/particle (rank 0)",
+        "{name}: {D}D, {n} particles ({fluid} fluid), {ranks} rank(s), {steps} steps from t = {:.4} s, {ksp}+{pc}: {:.3e} particle-steps/s, {:.2} ms/step, mean KSP iterations {:.1}, PC set-ups per 100 steps {:.0}, peak RSS {:.0} bytes/particle (rank 0)",
+        start,
         rate,
         1e3 * wall / steps as f64,
         its as f64 / steps as f64,
@@ -164,7 +171,7 @@ fn sweep(petsc: &Petsc) {
     let mut rows = Vec::new();
     for (l0, steps) in sizes {
         let name = format!("sweep l0 = {l0}");
-        if let Some(r) = bench::<2>(petsc, &name, &dam_break(l0, 2), steps) {
+        if let Some(r) = bench::<2>(petsc, &name, &dam_break(l0, 2), steps, 0.0) {
             rows.push(r);
         }
     }
@@ -345,17 +352,42 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
+    // The large 2D case is timed in the flow, once the column has begun to collapse (at
+    // 0.02 s its front has moved 1.7% of L and the fastest particle is at 0.7 m/s), not at rest.
+    let from: f64 = std::env::var("MPS_BENCH_FROM")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.02);
     for c in cases.split(',') {
         match c {
-            "paper" => drop(bench::<2>(&petsc, "paper", &dam_break(0.012, 2), steps * 5)),
-            "2d" => drop(bench::<2>(&petsc, "2d-large", &dam_break(0.0015, 2), steps)),
+            "paper" => drop(bench::<2>(
+                &petsc,
+                "paper",
+                &dam_break(0.012, 2),
+                steps * 5,
+                0.0,
+            )),
+            "2d" => drop(bench::<2>(
+                &petsc,
+                "2d-large",
+                &dam_break(0.0015, 2),
+                steps,
+                from,
+            )),
             "3d" => drop(bench::<3>(
                 &petsc,
                 "3d-large",
                 &dam_break(0.006, 3),
                 steps / 4,
+                0.0,
             )),
-            "spheric" => drop(bench::<3>(&petsc, "spheric-test2", &spheric(), steps / 4)),
+            "spheric" => drop(bench::<3>(
+                &petsc,
+                "spheric-test2",
+                &spheric(),
+                steps / 4,
+                0.0,
+            )),
             "sweep" => sweep(&petsc),
             other => panic!("unknown case {other}: paper, 2d, 3d, spheric or sweep"),
         }
