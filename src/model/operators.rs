@@ -285,6 +285,49 @@ pub fn density_rate_smooth<const D: usize>(
     rate_less_slope(i, position, u, neighbours, kernel, slope)
 }
 
+/// [`density_rate`] of `u` and [`density_rate_smooth`] of `v` in one pass over the pairs, as
+/// the relaxed source with the smooth divergence takes them: each pair's distance and w' are
+/// found once, and each sum is the one its own function makes, to the bit.
+///
+/// ```
+/// use mps::model::{operators::*, weight::Weight};
+/// use nalgebra::Vector2;
+/// let k = Kernel::from_lattice::<2>(Weight::Log, 2.0, 1.0);
+/// let x = vec![Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.3), Vector2::new(-0.7, 1.1)];
+/// let u = vec![Vector2::new(0.5, 0.0), Vector2::new(-0.5, 0.2), Vector2::new(0.1, -0.3)];
+/// let v = vec![Vector2::new(0.0, 1.0), Vector2::new(0.3, -0.2), Vector2::new(-0.4, 0.0)];
+/// let (a, b) = density_rates(0, &x, &u, &v, &[1, 2], &k);
+/// assert_eq!(a, density_rate(0, &x, &u, &[1, 2], &k));
+/// assert_eq!(b, density_rate_smooth(0, &x, &v, &[1, 2], &k));
+/// ```
+#[inline]
+pub fn density_rates<const D: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    u: &[VecD<D>],
+    v: &[VecD<D>],
+    neighbours: &[u32],
+    kernel: &Kernel,
+) -> (f64, f64) {
+    let slope = kernel.weight.slope_at_radius(kernel.re);
+    let pi = position[i];
+    let re2 = kernel.re * kernel.re;
+    let (mut a, mut b) = (0.0, 0.0);
+    for &j in neighbours {
+        let j = j as usize;
+        let r = position[j] - pi;
+        let r2 = r.norm_squared();
+        if r2 < re2 && r2 > 0.0 {
+            let d = r2.sqrt();
+            let w = kernel.weight.derivative(d, kernel.re);
+            // As in `rate_less_slope`: w' − 0 is w' to the bit.
+            a += w * (u[j] - u[i]).dot(&r) / d;
+            b += (w - slope) * (v[j] - v[i]).dot(&r) / d;
+        }
+    }
+    (a, b)
+}
+
 /// Σ_j [w'(|r_ij|) − slope] (r_ij·u_ij)/|r_ij| over the neighbours within the radius.
 #[inline]
 fn rate_less_slope<const D: usize>(

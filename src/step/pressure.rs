@@ -31,7 +31,7 @@
 
 use crate::case::Source;
 use crate::model::neighbours::{NeighbourList, PairValues};
-use crate::model::operators::{density_rate, density_rate_smooth, OUTSIDE};
+use crate::model::operators::{density_rate, density_rates, OUTSIDE};
 use crate::model::particles::Particles;
 use crate::model::particles::VecD;
 use crate::model::Model;
@@ -302,10 +302,13 @@ fn source_terms<const D: usize>(
                 }
                 Source::Relaxed => {
                     let tau = ppe.relaxation_time;
-                    let mut rate = rate(i, &s.position, &relaxed);
-                    if smooth {
-                        rate += density_rate_smooth(i, &s.position, &slow, neighbours.of(i), k);
-                    }
+                    let rate = if smooth {
+                        let (a, b) =
+                            density_rates(i, &s.position, &relaxed, &slow, neighbours.of(i), k);
+                        a + b
+                    } else {
+                        rate(i, &s.position, &relaxed)
+                    };
                     rho / n0 * rate + rho / (tau * tau) * (nk - n0) / n0
                 }
             }
