@@ -46,7 +46,7 @@ pub fn min_pressure<const D: usize>(
 /// Corrects u* and r* of the owned fluid particles of `s` in place, from the pressure of `s`.
 /// `weights` are those of the gradient's kernel for the pairs of `neighbours` at r*
 /// ([`crate::model::operators::pair_weights`]); `p_hat` is [`min_pressure`] of every particle
-/// given (owned, then halo), which the min and CMPS forms read.
+/// given (owned, then halo), which the min and CMPS forms read (the others take it empty).
 pub fn correct<const D: usize>(
     p: &Particles<D>,
     neighbours: &NeighbourList,

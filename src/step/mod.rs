@@ -546,7 +546,13 @@ impl<const D: usize> Simulation<D> {
         let x = &mut *self.exchange;
         timers.time(Phase::Correction, || {
             let w = lists.weights.of(&m.gradient, &s.position, &lists.short);
-            let mut p_hat = correction::min_pressure(p, &lists.short, w, &s.pressure);
+            // p̂ only where the form reads it: the difference and sum forms do not.
+            let mut p_hat = match m.numerics.gradient {
+                GradientForm::Min | GradientForm::Cmps => {
+                    correction::min_pressure(p, &lists.short, w, &s.pressure)
+                }
+                GradientForm::Difference | GradientForm::Sum => Vec::new(),
+            };
             if m.numerics.gradient == GradientForm::Cmps {
                 // CMPS reads the neighbours' p̂ too: the halo's from their owners.
                 p_hat.resize(p.len(), 0.0);
