@@ -377,6 +377,7 @@ fn boomeramg_smooths_forward_down_and_backward_up_unless_told_otherwise() {
         let v = boomeramg_view(case, &[]);
         assert!(v.contains("Relax down SOR/Jacobi"), "{case}: {v}");
         assert!(v.contains("Relax up backward-SOR/Jacobi"), "{case}: {v}");
+        assert!(v.contains("Not using CF-relaxation"), "{case}: {v}");
     }
     // A relaxation the user names for one direction leaves the other to hypre, not to us.
     let v = boomeramg_view(
@@ -385,6 +386,7 @@ fn boomeramg_smooths_forward_down_and_backward_up_unless_told_otherwise() {
     );
     assert!(v.contains("Relax down Chebyshev"), "{v}");
     assert!(v.contains("Relax up Chebyshev"), "{v}");
+    assert!(v.contains("Using CF-relaxation"), "{v}");
     let v = boomeramg_view(
         "cases/dam_break_paper.toml",
         &["-pc_hypre_boomeramg_relax_type_up", "Chebyshev"],

@@ -114,13 +114,15 @@ impl From<PetscError> for PressureError {
 
 /// BoomerAMG's smoother for the PPE in 2D and 3D, set where the user gives no
 /// `-pc_hypre_boomeramg_relax_type_*`: one forward hybrid Gauss–Seidel sweep on the way down and
-/// one backward sweep on the way up. The V-cycle stays symmetric, as CG needs, since each
-/// smoother is the other's adjoint; PETSc's default, symmetric-SOR/Jacobi, sweeps forward and
-/// back at every level in both directions, twice the work, for about the same iterations
-/// (docs/performance.md).
-pub const BOOMERAMG_SMOOTHER: [(&str, &str); 2] = [
+/// one backward sweep on the way up, each through the rows in their order (not the coarse
+/// points first). The V-cycle stays symmetric, as CG needs, since each smoother is the other's
+/// adjoint; PETSc's default, symmetric-SOR/Jacobi, sweeps forward and back at every level in
+/// both directions, twice the work, for about the same iterations, and the C/F order jumps
+/// through the matrix twice a sweep (docs/performance.md).
+pub const BOOMERAMG_SMOOTHER: [(&str, &str); 3] = [
     ("-pc_hypre_boomeramg_relax_type_down", "SOR/Jacobi"),
     ("-pc_hypre_boomeramg_relax_type_up", "backward-SOR/Jacobi"),
+    ("-pc_hypre_boomeramg_no_CF", "true"),
 ];
 
 /// BoomerAMG's options for the PPE of a 3D case, each set where the user gives none: HMIS
