@@ -310,21 +310,7 @@ pub fn density_rates<const D: usize>(
     kernel: &Kernel,
 ) -> (f64, f64) {
     let slope = kernel.weight.slope_at_radius(kernel.re);
-    let pi = position[i];
-    let re2 = kernel.re * kernel.re;
-    let (mut a, mut b) = (0.0, 0.0);
-    for &j in neighbours {
-        let j = j as usize;
-        let r = position[j] - pi;
-        let r2 = r.norm_squared();
-        if r2 < re2 && r2 > 0.0 {
-            let d = r2.sqrt();
-            let w = kernel.weight.derivative(d, kernel.re);
-            // As in `rate_less_slope`: w' − 0 is w' to the bit.
-            a += w * (u[j] - u[i]).dot(&r) / d;
-            b += (w - slope) * (v[j] - v[i]).dot(&r) / d;
-        }
-    }
+    let [a, b] = rates_less_slopes(i, position, [u, v], [0.0, slope], neighbours, kernel);
     (a, b)
 }
 
@@ -338,16 +324,33 @@ fn rate_less_slope<const D: usize>(
     kernel: &Kernel,
     slope: f64,
 ) -> f64 {
+    rates_less_slopes(i, position, [u], [slope], neighbours, kernel)[0]
+}
+
+/// [`rate_less_slope`] of N fields, each with its slope, in one pass over the pairs: each
+/// pair's distance and w' are found once.
+#[inline]
+fn rates_less_slopes<const D: usize, const N: usize>(
+    i: usize,
+    position: &[VecD<D>],
+    u: [&[VecD<D>]; N],
+    slope: [f64; N],
+    neighbours: &[u32],
+    kernel: &Kernel,
+) -> [f64; N] {
     let pi = position[i];
     let re2 = kernel.re * kernel.re;
-    let mut s = 0.0;
+    let mut s = [0.0; N];
     for &j in neighbours {
         let j = j as usize;
         let r = position[j] - pi;
         let r2 = r.norm_squared();
         if r2 < re2 && r2 > 0.0 {
             let d = r2.sqrt();
-            s += (kernel.weight.derivative(d, kernel.re) - slope) * (u[j] - u[i]).dot(&r) / d;
+            let w = kernel.weight.derivative(d, kernel.re);
+            for k in 0..N {
+                s[k] += (w - slope[k]) * (u[k][j] - u[k][i]).dot(&r) / d;
+            }
         }
     }
     s
