@@ -379,18 +379,29 @@ fn boomeramg_smooths_forward_down_and_backward_up_unless_told_otherwise() {
         assert!(v.contains("Relax up backward-SOR/Jacobi"), "{case}: {v}");
         assert!(v.contains("Not using CF-relaxation"), "{case}: {v}");
     }
-    // A relaxation the user names for one direction leaves the other to hypre, not to us.
-    let v = boomeramg_view(
-        "cases/dam_break_paper.toml",
-        &["-pc_hypre_boomeramg_relax_type_all", "Chebyshev"],
-    );
-    assert!(v.contains("Relax down Chebyshev"), "{v}");
-    assert!(v.contains("Relax up Chebyshev"), "{v}");
-    assert!(v.contains("Using CF-relaxation"), "{v}");
-    let v = boomeramg_view(
-        "cases/dam_break_paper.toml",
-        &["-pc_hypre_boomeramg_relax_type_up", "Chebyshev"],
-    );
-    assert!(v.contains("Relax down symmetric-SOR/Jacobi"), "{v}");
-    assert!(v.contains("Relax up Chebyshev"), "{v}");
+    // A relaxation the user names is theirs: what they leave out is hypre's, not ours.
+    let told: [(&str, [&str; 3]); 2] = [
+        (
+            "-pc_hypre_boomeramg_relax_type_all",
+            [
+                "Relax down Chebyshev",
+                "Relax up Chebyshev",
+                "Using CF-relaxation",
+            ],
+        ),
+        (
+            "-pc_hypre_boomeramg_relax_type_up",
+            [
+                "Relax down symmetric-SOR/Jacobi",
+                "Relax up Chebyshev",
+                "Using CF-relaxation",
+            ],
+        ),
+    ];
+    for (option, want) in told {
+        let v = boomeramg_view("cases/dam_break_paper.toml", &[option, "Chebyshev"]);
+        for w in want {
+            assert!(v.contains(w), "{option} Chebyshev: {w}: {v}");
+        }
+    }
 }
