@@ -11,7 +11,8 @@ fn csr_blocks_that_are_not_the_whole_matrix_are_never_used_in_place() {
 
     // Two rows of a 3 x 3 matrix on the only rank: every column is valid for the 3 x 3
     // matrix, but the in-place path would make a 2 x 2 one, and column 2 would read past x.
-    // Refused (PETSc: the local sizes do not add up to the global one), never read.
+    // Refused before PETSc sees it (the blocks do not add up to the rows), never read: PETSc
+    // itself would read a row offset past the block's end before refusing it.
     let part = CsrMatrix {
         first_row: 0,
         global_rows: 3,
@@ -23,9 +24,9 @@ fn csr_blocks_that_are_not_the_whole_matrix_are_never_used_in_place() {
     let e = Matrix::from_csr_owned(&petsc, part.clone())
         .map(|_| ())
         .unwrap_err();
-    assert!(matches!(e, PetscError::Petsc { .. }), "{e}");
+    assert!(matches!(e, PetscError::InvalidMatrix(_)), "{e}");
     let e = Matrix::from_csr(&petsc, &part).map(|_| ()).unwrap_err();
-    assert!(matches!(e, PetscError::Petsc { .. }), "{e}");
+    assert!(matches!(e, PetscError::InvalidMatrix(_)), "{e}");
 
     // A block that starts past row 0 is refused too.
     let shifted = CsrMatrix {

@@ -237,6 +237,21 @@ impl Petsc {
         Ok(set == ffi::PetscBool::PETSC_TRUE)
     }
 
+    /// For a block of `rows` rows on each rank, stacked in rank order: (the first row of this
+    /// rank's block, the rows of all blocks). Collective.
+    pub fn stacked_rows(&self, rows: usize) -> (usize, usize) {
+        if self.size() == 1 {
+            return (0, rows);
+        }
+        use mpi::traits::CommunicatorCollectives;
+        let world = mpi::topology::SimpleCommunicator::world();
+        let (x, mut upto, mut total) = (rows as u64, 0u64, 0u64);
+        let sum = mpi::collective::SystemOperation::sum();
+        world.scan_into(&x, &mut upto, sum);
+        world.all_reduce_into(&x, &mut total, sum);
+        ((upto - x) as usize, total as usize)
+    }
+
     /// Whether `b` holds on every rank (a logical and over `PETSC_COMM_WORLD`). Collective.
     pub fn all(&self, b: bool) -> Result<bool, PetscError> {
         if self.size() == 1 {

@@ -119,6 +119,25 @@ pub(crate) fn type_string(p: *const c_char) -> String {
     }
 }
 
+/// Whether the ranks' CSR blocks, stacked in rank order, tile the rows as each block says.
+/// Checked before PETSc sees them, not left to it: its optimised build reads the row offsets
+/// for the rows its layout gives a rank, past the end of a block of fewer, before it refuses
+/// sizes that do not add up. Collective.
+fn check_stacked(petsc: &Petsc, csr: &CsrMatrix) -> Result<(), PetscError> {
+    let (first, total) = petsc.stacked_rows(csr.n_rows());
+    if (first, total) == (csr.first_row, csr.global_rows) {
+        return Ok(());
+    }
+    Err(PetscError::InvalidMatrix(format!(
+        "this rank's CSR block holds rows {}..{} of {}, but the ranks' blocks stacked in rank \
+         order put it at rows {first}..{} of {total}",
+        csr.first_row,
+        csr.first_row + csr.n_rows(),
+        csr.global_rows,
+        first + csr.n_rows()
+    )))
+}
+
 impl<'p> Matrix<'p> {
     /// Builds the matrix from this rank's rows in one pass: exact preallocation and values
     /// (`MatSeqAIJSetPreallocationCSR` / `MatMPIAIJSetPreallocationCSR`), then assembled.
@@ -129,8 +148,9 @@ impl<'p> Matrix<'p> {
     /// the entries, so building a new matrix every time step is fine.
     ///
     /// Collective: every rank calls it.
-    pub fn from_csr(_petsc: &'p Petsc, csr: &CsrMatrix) -> Result<Matrix<'p>, PetscError> {
+    pub fn from_csr(petsc: &'p Petsc, csr: &CsrMatrix) -> Result<Matrix<'p>, PetscError> {
         csr.validate().map_err(PetscError::InvalidMatrix)?;
+        check_stacked(petsc, csr)?;
         let n_local = to_int("local rows", csr.n_rows())?;
         let n_global = to_int("global rows", csr.global_rows)?;
         // An empty block still needs the one offset 0.
@@ -226,6 +246,7 @@ impl<'p> Matrix<'p> {
         if petsc.size() != 1 {
             // Every rank takes the same path: both are collective.
             if petsc.all(sorted)? {
+                check_stacked(petsc, &csr)?;
                 return Self::from_split_csr(csr);
             }
             return Self::from_csr(petsc, &csr);
