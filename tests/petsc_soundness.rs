@@ -64,4 +64,75 @@ fn csr_blocks_that_are_not_the_whole_matrix_are_never_used_in_place() {
     let mut out = [0.0; 3];
     x.copy_to(&mut out).unwrap();
     assert!(out.iter().all(|v| (v - 1.0).abs() < 1e-6), "{out:?}");
+    drop(ksp);
+
+    released_operators_free_their_arrays_unless_the_preconditioner_reads_them(&petsc);
+}
+
+/// A 1D Laplacian of `n` rows with `shift` on the diagonal: SPD.
+fn laplacian(n: usize, shift: f64) -> CsrMatrix {
+    let (mut row_ptr, mut col, mut val) = (vec![0], Vec::new(), Vec::new());
+    for r in 0..n {
+        for c in r.saturating_sub(1)..(r + 2).min(n) {
+            col.push(c as i32);
+            val.push(if c == r { 2.0 + shift } else { -1.0 });
+        }
+        row_ptr.push(col.len() as i32);
+    }
+    CsrMatrix {
+        first_row: 0,
+        global_rows: n,
+        row_ptr,
+        col,
+        val,
+    }
+}
+
+/// Solves a x = 1 on `ksp` and checks the residual against the CSR itself.
+fn solve_checked(petsc: &Petsc, ksp: &mut Ksp, a: &CsrMatrix, label: &str) {
+    let n = a.global_rows;
+    let b = Vector::from_slice(petsc, &vec![1.0; n], n).unwrap();
+    let mut x = Vector::zeros(petsc, n, n).unwrap();
+    let info = ksp.solve(&b, &mut x, false).unwrap();
+    assert!(info.reason.converged(), "{label}: {}", info.reason);
+    let mut xs = vec![0.0; n];
+    x.copy_to(&mut xs).unwrap();
+    let mut ax = vec![0.0; n];
+    a.mul_vec(&xs, &mut ax);
+    let worst = ax.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-7, "{label}: |a x - 1| = {worst}");
+}
+
+/// After a solve the pressure solver lets go of the operator, so that two steps' matrices are
+/// not alive together. Its arrays are then freed, except where the preconditioner may read the
+/// matrix it was built from (GAMG's finest level): those stay for as long as it is kept, and a
+/// kept preconditioner of either kind still solves the next operator.
+fn released_operators_free_their_arrays_unless_the_preconditioner_reads_them(petsc: &Petsc) {
+    assert!(mps::petsc::pc_type_available(petsc, "hypre").unwrap());
+    // Tight enough that |a x - 1| below says the solve is right: the preconditioned residual
+    // falls by 1e-12 from |b| ~ 8, and the condition number of `a` is about 400.
+    petsc.set_option("-ksp_rtol", Some("1e-12")).unwrap();
+    for (pc, held_after_release) in [("icc", 0), ("hypre", 0), ("gamg", 1), ("bjacobi", 1)] {
+        petsc.set_option("-pc_type", Some(pc)).unwrap();
+        let mut ksp = Ksp::new(petsc).unwrap();
+        assert_eq!(ksp.pc_type_name().unwrap(), pc);
+        let a = laplacian(60, 0.01);
+        let m = Matrix::from_csr_owned(petsc, a.clone()).unwrap();
+        ksp.set_operators(&m).unwrap();
+        ksp.setup().unwrap();
+        assert_eq!(ksp.held_operator_arrays(), 1, "{pc}");
+        solve_checked(petsc, &mut ksp, &a, pc);
+        ksp.release_operators().unwrap();
+        drop(m);
+        assert_eq!(ksp.held_operator_arrays(), held_after_release, "{pc}");
+
+        // The next operator, with the preconditioner kept.
+        let next = laplacian(60, 0.02);
+        let m = Matrix::from_csr_owned(petsc, next.clone()).unwrap();
+        ksp.set_reuse_preconditioner(true).unwrap();
+        ksp.set_operators(&m).unwrap();
+        ksp.setup().unwrap();
+        solve_checked(petsc, &mut ksp, &next, pc);
+        assert_eq!(ksp.held_operator_arrays(), 1 + held_after_release, "{pc}");
+    }
 }

@@ -58,8 +58,9 @@ pub struct Ksp<'p> {
     /// ([`Matrix::from_csr_owned`]): kept until the operator is replaced, reset or destroyed.
     /// Dropped after `raw` (fields drop after `Drop::drop`).
     storage: Option<std::rc::Rc<super::mat::InPlaceArrays>>,
-    /// The arrays of the operator the preconditioner was built from: a reused preconditioner
-    /// (GAMG's finest level, block Jacobi's block) may still read that matrix.
+    /// The arrays of the operator the preconditioner was built from, when it may still read
+    /// that matrix once reused (GAMG's finest level, block Jacobi's block); `None` for the
+    /// preconditioners that keep their own copy ([`Ksp::pc_reads_operator`]).
     pc_storage: Option<std::rc::Rc<super::mat::InPlaceArrays>>,
     /// The operator's rows (local, global), once set.
     operator_rows: Option<(usize, usize)>,
@@ -151,6 +152,50 @@ impl<'p> Ksp<'p> {
         Ok(())
     }
 
+    /// Lets go of the operator (`KSPSetOperators` with NULL, which PETSc documents as removing
+    /// it), so that its arrays are freed now rather than when the next step's matrix replaces
+    /// it: otherwise two steps' matrices live side by side while the next one is assembled.
+    /// The preconditioner stays, for a reused one to serve the next operator, which must have
+    /// the same rows ([`Ksp::operator_rows`] keeps them).
+    pub fn release_operators(&mut self) -> Result<(), PetscError> {
+        // SAFETY: valid KSP; NULL operators are accepted and drop PETSc's references.
+        check(unsafe {
+            ffi::KSPSetOperators(self.raw, std::ptr::null_mut(), std::ptr::null_mut())
+        })?;
+        self.storage = None;
+        Ok(())
+    }
+
+    /// Whether the preconditioner, once built, may read the matrix it was built from. Not for
+    /// those that keep what they need apart: hypre's (a copy in hypre's format), a factor
+    /// made out of place (ICC, ILU, Cholesky, LU, whatever the package), Jacobi's diagonal.
+    /// Every other type (GAMG, block Jacobi, ASM, SOR, ...) is assumed to.
+    fn pc_reads_operator(&self) -> Result<bool, PetscError> {
+        let mut pc: ffi::PC = std::ptr::null_mut();
+        // SAFETY: valid KSP; the PC belongs to it.
+        check(unsafe { ffi::KSPGetPC(self.raw, &mut pc) })?;
+        Ok(match self.pc_type_name()?.as_str() {
+            "hypre" | "jacobi" | "none" => false,
+            "icc" | "ilu" | "cholesky" | "lu" => {
+                let mut in_place = ffi::PetscBool::PETSC_FALSE;
+                // SAFETY: valid PC of a factor type, and out-pointer.
+                check(unsafe { ffi::PCFactorGetUseInPlace(pc, &mut in_place) })?;
+                in_place == ffi::PetscBool::PETSC_TRUE
+            }
+            _ => true,
+        })
+    }
+
+    /// How many sets of in-place CSR arrays ([`Matrix::from_csr_owned`]) this KSP keeps alive:
+    /// the operator's, and those the preconditioner was built from when it may read them. 0
+    /// after [`Ksp::release_operators`] with a preconditioner that keeps its own copy.
+    pub fn held_operator_arrays(&self) -> usize {
+        match (&self.storage, &self.pc_storage) {
+            (Some(a), Some(b)) if std::rc::Rc::ptr_eq(a, b) => 1,
+            (a, b) => usize::from(a.is_some()) + usize::from(b.is_some()),
+        }
+    }
+
     /// The rows (local, global) of the operator last set, if any: a new operator must have
     /// the same to be set on this KSP once it has been set up.
     pub fn operator_rows(&self) -> Option<(usize, usize)> {
@@ -176,10 +221,20 @@ impl<'p> Ksp<'p> {
     /// timed apart from the iterations. Collective.
     pub fn setup(&mut self) -> Result<(), PetscError> {
         if !self.reuse {
-            self.pc_storage = self.storage.clone();
+            self.keep_pc_storage()?;
         }
         // SAFETY: valid KSP.
         check(unsafe { ffi::KSPSetUp(self.raw) })
+    }
+
+    /// Before a set-up: keeps the operator's arrays for the preconditioner if it may read them.
+    fn keep_pc_storage(&mut self) -> Result<(), PetscError> {
+        self.pc_storage = if self.pc_reads_operator()? {
+            self.storage.clone()
+        } else {
+            None
+        };
+        Ok(())
     }
 
     /// Solves A x = b. With `initial_guess_nonzero`, iterates from the current `x` (a warm
@@ -204,7 +259,7 @@ impl<'p> Ksp<'p> {
         let mut rnorm = 0.0;
         if !self.reuse {
             // The solve builds the preconditioner if `setup` did not.
-            self.pc_storage = self.storage.clone();
+            self.keep_pc_storage()?;
         }
         // SAFETY: valid objects and out-pointers; the reason string is static.
         unsafe {

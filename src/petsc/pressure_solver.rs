@@ -335,6 +335,8 @@ impl PressureSolver for PetscPressureSolver<'_> {
         self.age = self.age.map(|a| a + 1);
         self.last_iterations = info.iterations;
         xv.copy_to(x)?;
+        // The matrix is not needed until the next step brings its own.
+        self.ksp.release_operators()?;
         Ok(SolveStats {
             iterations: info.iterations,
             converged: info.reason.converged(),
