@@ -311,18 +311,19 @@ fn main() {
         let mode = std::env::var("MPS_BENCH_SCALING").unwrap_or_default();
         let wanted =
             std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "paper,2d,3d,sweep".into());
+        // Each case in a process of its own: the options database is the process's, and the
+        // defaults a 2D case sets (`-ksp_rtol 1e-8`) would otherwise stand in a 3D case for
+        // its own (1e-9 with BoomerAMG), as they never do in `mps run`.
         let cases: Vec<&str> = wanted.split(',').filter(|c| *c != "sweep").collect();
-        let cases = cases.join(",");
         if mode != "only" {
             let mut runs = Vec::new();
-            if !cases.is_empty() {
-                runs.push(("-ksp_type cg -pc_type icc", cases.as_str()));
-                runs.push(("-ksp_type cg -pc_type hypre", cases.as_str()));
+            for solver in [
+                "-ksp_type cg -pc_type icc",
+                "-ksp_type cg -pc_type hypre",
                 // The large-case configuration: a preconditioner serves up to 10 steps.
-                runs.push((
-                    "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
-                    cases.as_str(),
-                ));
+                "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
+            ] {
+                runs.extend(cases.iter().map(|&case| (solver, case)));
             }
             if wanted.split(',').any(|c| c == "sweep") {
                 runs.push((
