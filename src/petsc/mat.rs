@@ -386,6 +386,32 @@ impl<'p> Matrix<'p> {
         check(unsafe { ffi::MatSetOption(self.raw, ffi::MatOption::MAT_SYMMETRIC, flag) })
     }
 
+    /// The same matrix in hypre's format (`MatConvert` to `MATHYPRE`), this one freed: hypre's
+    /// preconditioners take it as it is, where from AIJ they would make that copy themselves
+    /// and keep this matrix beside it. Collective.
+    pub fn into_hypre(self) -> Result<Matrix<'p>, PetscError> {
+        let mut raw: ffi::Mat = std::ptr::null_mut();
+        // SAFETY: valid, assembled matrix and out-pointer; the new matrix owns its entries.
+        check(unsafe {
+            ffi::MatConvert(
+                self.raw,
+                ffi::MATHYPRE.as_ptr().cast(),
+                ffi::MatReuse::MAT_INITIAL_MATRIX,
+                &mut raw,
+            )
+        })?;
+        let mut m = Matrix {
+            raw,
+            rows: self.rows.clone(),
+            global_rows: self.global_rows,
+            storage: None,
+            _petsc: PhantomData,
+            _not_send: PhantomData,
+        };
+        m.set_symmetric(true)?;
+        Ok(m)
+    }
+
     /// y = A x. Collective.
     pub fn mult(&self, x: &Vector<'_>, y: &mut Vector<'_>) -> Result<(), PetscError> {
         // SAFETY: valid objects; PETSc checks the layouts agree.

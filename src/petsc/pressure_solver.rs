@@ -303,8 +303,14 @@ impl PressureSolver for PetscPressureSolver<'_> {
                 .rebuild(age, self.fresh_iterations, self.last_iterations)
         });
         let keep = self.petsc.all(same_size && keep)?;
-        if !self.petsc.all(same_size)? {
+        // A KSP that has no operator yet (made after the last solve) takes any size.
+        let fits = self.ksp.operator_rows().is_none() || same_size;
+        if !self.petsc.all(fits)? {
             self.ksp = Ksp::new(self.petsc)?;
+        }
+        if !keep && self.ksp.pc_type_name()? == "hypre" {
+            // Built anew this step: in hypre's format it is one copy, not two.
+            m = m.into_hypre()?;
         }
         let mut setups = 0;
         let info = loop {
@@ -335,8 +341,14 @@ impl PressureSolver for PetscPressureSolver<'_> {
         self.age = self.age.map(|a| a + 1);
         self.last_iterations = info.iterations;
         xv.copy_to(x)?;
-        // The matrix is not needed until the next step brings its own.
+        // The matrix is not needed until the next step brings its own; nor is the
+        // preconditioner, if the next step builds its own.
+        let t = Instant::now();
         self.ksp.release_operators()?;
+        if self.fresh_next() {
+            self.ksp = Ksp::new(self.petsc)?;
+        }
+        setup_seconds += t.elapsed().as_secs_f64();
         Ok(SolveStats {
             iterations: info.iterations,
             converged: info.reason.converged(),
