@@ -11,8 +11,9 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 # petsc-dev brings Open MPI (mpicc, mpirun), hypre, MUMPS, ML and a Fortran/C toolchain;
 # libclang-dev is for bindgen, pkg-config finds PETSc, povray renders the results;
-# python3-venv, libgl1 and libxrender1 are for the test clients (pyvista and VTK's wheels).
-DEB_PACKAGES := petsc-dev libclang-dev pkg-config povray python3-venv libgl1 libxrender1
+# python3-venv, libgl1 and libxrender1 are for the test clients (pyvista and VTK's wheels);
+# valgrind checks the PETSc layer's memory accesses (tests/memcheck.rs).
+DEB_PACKAGES := petsc-dev libclang-dev pkg-config povray python3-venv libgl1 libxrender1 valgrind
 
 # The main job: the paper's dam break end to end (run, free surface, POV-Ray renders at
 # t = 0.25 s and 0.5 s). DEMO_PETSC holds the PETSc options of the run.
