@@ -10,12 +10,7 @@ use std::process::Command;
 
 #[test]
 fn the_paper_case_makes_no_invalid_access_with_kept_or_fresh_preconditioners() {
-    let found = Command::new("valgrind")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found {
-        common::missing_tool("valgrind (Debian package valgrind)");
+    if !common::tool_found("valgrind", "valgrind (Debian package valgrind)") {
         return;
     }
     // Four steps: with -mps_pc_reuse_steps 2 a preconditioner is built, kept for a step, and

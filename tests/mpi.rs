@@ -32,14 +32,10 @@ fn one_job() -> std::sync::MutexGuard<'static, ()> {
 }
 
 fn mpirun_available() -> bool {
-    let found = Command::new("mpirun")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found {
-        common::missing_tool("mpirun not found (Debian package `openmpi-bin`, with petsc-dev)");
-    }
-    found
+    common::tool_found(
+        "mpirun",
+        "mpirun not found (Debian package `openmpi-bin`, with petsc-dev)",
+    )
 }
 
 /// `mpirun -n ranks mps args` (plain `mps` for one rank), as root if need be and with more

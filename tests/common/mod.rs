@@ -129,6 +129,20 @@ pub fn missing_tool(what: &str) {
     println!("skipped: {what}");
 }
 
+/// Whether `program --version` runs and succeeds; if not, [`missing_tool`] with `what` (so in
+/// CI the test fails there).
+#[track_caller]
+pub fn tool_found(program: &str, what: &str) -> bool {
+    let found = Command::new(program)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        missing_tool(what);
+    }
+    found
+}
+
 /// Data rows of `dir/steps.csv` so far (0 before it exists).
 pub fn step_rows(dir: &Path) -> usize {
     std::fs::read_to_string(dir.join("steps.csv"))
