@@ -192,14 +192,8 @@ impl<'p> Matrix<'p> {
             _not_send: PhantomData,
         };
         built?;
+        // The rows `check_stacked` found: PETSc's layout stacks the local sizes the same way.
         m.rows = m.ownership_range()?;
-        if m.rows.start != csr.first_row {
-            return Err(PetscError::InvalidMatrix(format!(
-                "this rank's CSR block starts at row {} but PETSc gives it rows {}..{} \
-                 (blocks must tile the rows in rank order)",
-                csr.first_row, m.rows.start, m.rows.end
-            )));
-        }
         Ok(m)
     }
 
@@ -246,8 +240,7 @@ impl<'p> Matrix<'p> {
         if petsc.size() != 1 {
             // Every rank takes the same path: both are collective.
             if petsc.all(sorted)? {
-                check_stacked(petsc, &csr)?;
-                return Self::from_split_csr(csr);
+                return Self::from_split_csr(petsc, csr);
             }
             return Self::from_csr(petsc, &csr);
         }
@@ -291,11 +284,12 @@ impl<'p> Matrix<'p> {
     /// (`MatCreateMPIAIJWithSplitArrays`) instead of inserting the entries row by row.
     ///
     /// Collective: every rank calls it.
-    fn from_split_csr(csr: CsrMatrix) -> Result<Matrix<'p>, PetscError> {
+    fn from_split_csr(petsc: &Petsc, csr: CsrMatrix) -> Result<Matrix<'p>, PetscError> {
+        check_stacked(petsc, &csr)?;
         let n = to_int("local rows", csr.n_rows())?;
         let global = to_int("global rows", csr.global_rows)?;
         let own = csr.first_row..csr.first_row + csr.n_rows();
-        let (mut d, mut o) = CsrArrays::split(&csr, own.clone());
+        let (mut d, mut o) = CsrArrays::split(&csr, own);
         drop(csr);
         let mut raw: ffi::Mat = std::ptr::null_mut();
         // SAFETY: `validate` checked the CSR (row offsets within the entries, every column in
@@ -303,8 +297,8 @@ impl<'p> Matrix<'p> {
         // 0..n, the off-diagonal block's in 0..global; both have n + 1 offsets from 0 and, as
         // the rows they come from, increasing columns in each row. The arrays live, unreachable
         // from Rust, in `storage` as long as the matrix and every KSP that holds it; PETSc
-        // renumbers the off-diagonal columns in place, which no Rust code reads again. If this
-        // rank's rows are not the ones PETSc's layout gives it, the matrix is refused below.
+        // renumbers the off-diagonal columns in place, which no Rust code reads again. This
+        // rank's rows are the ones PETSc's layout gives it (`check_stacked`, above).
         let rc = unsafe {
             ffi::MatCreateMPIAIJWithSplitArrays(
                 comm_world(),
@@ -335,13 +329,6 @@ impl<'p> Matrix<'p> {
         };
         check(rc)?;
         m.rows = m.ownership_range()?;
-        if m.rows != own {
-            return Err(PetscError::InvalidMatrix(format!(
-                "this rank's CSR block holds rows {}..{} but PETSc gives it rows {}..{} \
-                 (blocks must tile the rows in rank order)",
-                own.start, own.end, m.rows.start, m.rows.end
-            )));
-        }
         Ok(m)
     }
 
