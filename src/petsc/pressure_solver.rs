@@ -344,9 +344,10 @@ impl PressureSolver for PetscPressureSolver<'_> {
         // The matrix is not needed until the next step brings its own; nor is the
         // preconditioner, if the next step builds its own.
         let t = Instant::now();
-        self.ksp.release_operators()?;
         if self.fresh_next() {
             self.ksp = Ksp::new(self.petsc)?;
+        } else {
+            self.ksp.release_operators()?;
         }
         setup_seconds += t.elapsed().as_secs_f64();
         Ok(SolveStats {
