@@ -1,6 +1,7 @@
 //! The safe PETSc layer may not let safe code make PETSc read or write out of bounds (issue
 //! 13). One test, since PETSc can be initialised once per process.
 
+use mps::petsc::poisson::Poisson2d;
 use mps::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
 use mps::step::sparse::CsrMatrix;
 
@@ -69,25 +70,6 @@ fn csr_blocks_that_are_not_the_whole_matrix_are_never_used_in_place() {
     released_operators_free_their_arrays_unless_the_preconditioner_reads_them(&petsc);
 }
 
-/// A 1D Laplacian of `n` rows with `shift` on the diagonal: SPD.
-fn laplacian(n: usize, shift: f64) -> CsrMatrix {
-    let (mut row_ptr, mut col, mut val) = (vec![0], Vec::new(), Vec::new());
-    for r in 0..n {
-        for c in r.saturating_sub(1)..(r + 2).min(n) {
-            col.push(c as i32);
-            val.push(if c == r { 2.0 + shift } else { -1.0 });
-        }
-        row_ptr.push(col.len() as i32);
-    }
-    CsrMatrix {
-        first_row: 0,
-        global_rows: n,
-        row_ptr,
-        col,
-        val,
-    }
-}
-
 /// Solves a x = 1 on `ksp` and checks the residual against the CSR itself.
 fn solve_checked(petsc: &Petsc, ksp: &mut Ksp, a: &CsrMatrix, label: &str) {
     let n = a.global_rows;
@@ -110,13 +92,13 @@ fn solve_checked(petsc: &Petsc, ksp: &mut Ksp, a: &CsrMatrix, label: &str) {
 fn released_operators_free_their_arrays_unless_the_preconditioner_reads_them(petsc: &Petsc) {
     assert!(mps::petsc::pc_type_available(petsc, "hypre").unwrap());
     // Tight enough that |a x - 1| below says the solve is right: the preconditioned residual
-    // falls by 1e-12 from |b| ~ 8, and the condition number of `a` is about 400.
+    // falls by 1e-12 from |b| = 8, and the condition number of `a` is about 30.
     petsc.set_option("-ksp_rtol", Some("1e-12")).unwrap();
     for (pc, held_after_release) in [("icc", 0), ("hypre", 0), ("gamg", 1), ("bjacobi", 1)] {
         petsc.set_option("-pc_type", Some(pc)).unwrap();
         let mut ksp = Ksp::new(petsc).unwrap();
         assert_eq!(ksp.pc_type_name().unwrap(), pc);
-        let a = laplacian(60, 0.01);
+        let a = Poisson2d::new(8).unwrap().matrix_rows(0..64).unwrap();
         let m = Matrix::from_csr_owned(petsc, a.clone()).unwrap();
         ksp.set_operators(&m).unwrap();
         ksp.setup().unwrap();
@@ -127,7 +109,8 @@ fn released_operators_free_their_arrays_unless_the_preconditioner_reads_them(pet
         assert_eq!(ksp.held_operator_arrays(), held_after_release, "{pc}");
 
         // The next operator, with the preconditioner kept.
-        let next = laplacian(60, 0.02);
+        let mut next = a.clone();
+        next.val.iter_mut().for_each(|v| *v *= 1.01);
         let m = Matrix::from_csr_owned(petsc, next.clone()).unwrap();
         ksp.set_reuse_preconditioner(true).unwrap();
         ksp.set_operators(&m).unwrap();
