@@ -472,12 +472,14 @@ pub enum Source {
     /// + |Δt (Dn/Dt)^k_i/n0| (n^k_i − n0)/Δt], (Dn/Dt)^k from u^k at r^k.
     KhayyerGotohEcs,
     /// Ours, after the idea of Cheng, Amaro Jr & Favero (2021) that the pressure should not
-    /// scale with 1/Δt²: the HS rate of the step's acceleration (u* − u^k)/Δt, that of the
-    /// velocity u^k relaxed over `divergence_time` τ_u, and the density error relaxed over
+    /// scale with 1/Δt²: the HS rate of the step's acceleration, that of the velocity relaxed
+    /// over `divergence_time` τ_u, and the density error relaxed over
     /// `relaxation_time` τ_n:
-    /// b = (ρ/n0) [Dn/Dt((u* − u^k)/Δt) + Dn/Dt(u^k)/max(τ_u, Δt)] + (ρ/τ_n²)(n^k_i − n0)/n0.
+    /// b = (ρ/n0) [Dn/Dt((ũ* − u^k)/Δt) + Dn/Dt(u^c)/max(τ_u, Δt)] + (ρ/τ_n²)(n^k_i − n0)/n0,
+    /// with ũ* the explicit part's u* and u^c = u^k + (u* − ũ*) the start's velocity with the
+    /// collisions' changes: an impulse is relaxed as a velocity, not taken as a force.
     /// With τ_u = Δt it is HS; for τ_u, τ_n ≥ Δt the equation does not depend on Δt. With
-    /// [`Ppe::smooth_divergence`] (the default), Dn/Dt(u^k) takes w'(r) − w'(re⁻) for w'(r).
+    /// [`Ppe::smooth_divergence`] (the default), Dn/Dt(u^c) takes w'(r) − w'(re⁻) for w'(r).
     Relaxed,
     /// Not a source: the former name of `tanaka-masunaga`, refused with a message naming it.
     #[value(skip)]
@@ -620,7 +622,7 @@ pub struct Ppe<S = Source> {
     pub divergence_time: f64,
     /// τ_n of the relaxed source, s.
     pub relaxation_time: f64,
-    /// Whether the relaxed source's divergence part, Dn/Dt(u^k), reads the rate of a number
+    /// Whether the relaxed source's divergence part, Dn/Dt(u^c), reads the rate of a number
     /// density without the weight's kink at re: w'(r) − w'(re) in place of w'(r)
     /// ([`crate::model::operators::density_rate_smooth`]).
     pub smooth_divergence: bool,

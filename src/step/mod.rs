@@ -18,7 +18,7 @@ pub mod sparse;
 pub mod timer;
 pub mod timestep;
 
-use crate::case::{Case, GradientForm};
+use crate::case::{Case, GradientForm, Source};
 use crate::model::geometry;
 use crate::model::neighbours::{Grid, NeighbourError, NeighbourList, PairValues};
 use crate::model::operators::{pair_weights, Kernel};
@@ -139,6 +139,10 @@ pub struct StepState<const D: usize> {
     pub velocity: Vec<VecD<D>>,
     /// r*, then r^{n+1}, m.
     pub position: Vec<VecD<D>>,
+    /// u* of the explicit part, before the collisions changed it (owned, then halo), when the
+    /// PPE source tells the step's acceleration from the collisions' impulses
+    /// ([`Source::Relaxed`]); empty otherwise.
+    pub predicted: Vec<VecD<D>>,
     /// n^k, the number density at the step's start positions, when the PPE source reads it.
     pub n_k: Option<Vec<f64>>,
     /// n*, the number density at r* (owned particles).
@@ -486,6 +490,9 @@ impl<const D: usize> Simulation<D> {
         let (m, p, lists, timers) = self.parts();
         if m.numerics.collision.enabled {
             timers.time(Phase::Collision, || {
+                if m.numerics.ppe.source == Source::Relaxed {
+                    s.predicted.clone_from(&s.velocity);
+                }
                 collision::collide(p, &lists.short, m, s)
             });
             self.refresh_halo(s, Field::Motion);
@@ -524,6 +531,7 @@ impl<const D: usize> Simulation<D> {
             pressure::assemble(p, s, &lists.short, w, m, x)
         });
         (s.unknowns, s.guarded) = (ppe.unknowns, ppe.guarded);
+        s.predicted = Vec::new(); // only the source reads it: not kept through the solve
         let solved = pressure::solve(ppe, &p.pressure, solver, m.numerics.ppe.clamp_negative);
         let (pressure, solve) = self.agreed(solved)?;
         let timers = &mut self.timers;

@@ -265,19 +265,35 @@ fn source_terms<const D: usize>(
     let n_k = |i: usize| s.n_k.as_ref().map_or(s.n_star[i], |n| n[i]);
     let has_row = |i: usize| p.kind[i].has_pressure();
     let rate = |i: usize, x: &[VecD<D>], u: &[VecD<D>]| density_rate(i, x, u, neighbours.of(i), k);
-    // The velocity whose rate the relaxed source takes: (u* − u^k)/Δt + u^k/max(τ_u, Δt),
-    // or, with the smooth divergence, the first alone, and u^k/max(τ_u, Δt) apart: the
+    // The velocity whose rate the relaxed source takes: (ũ* − u^k)/Δt + u^c/max(τ_u, Δt),
+    // or, with the smooth divergence, the first alone, and u^c/max(τ_u, Δt) apart: the
     // acceleration's rate keeps w', which gives the hydrostatic pressure (the wall pairs).
+    // ũ* is u* of the explicit part and u^c = u^k + (u* − ũ*): a collision's change of
+    // velocity is an impulse, not an acceleration, and taken over Δt it gave pressure spikes
+    // many times the flow's (a pair colliding near a wall raised a whole column).
     let tau_u = ppe.divergence_time.max(dt);
     let smooth = ppe.source == Source::Relaxed && ppe.smooth_divergence;
+    let predicted = match s.predicted.is_empty() {
+        true => &s.velocity,
+        false => &s.predicted,
+    };
+    let collided = |i: usize| p.velocity[i] + (s.velocity[i] - predicted[i]);
     let relaxed: Vec<VecD<D>> = match ppe.source {
-        Source::Relaxed => (s.velocity.iter().zip(&p.velocity))
-            .map(|(us, uk)| (us - uk) / dt + if smooth { VecD::zeros() } else { uk / tau_u })
+        Source::Relaxed => (0..s.velocity.len())
+            .map(|i| {
+                let accel = (predicted[i] - p.velocity[i]) / dt;
+                accel
+                    + if smooth {
+                        VecD::zeros()
+                    } else {
+                        collided(i) / tau_u
+                    }
+            })
             .collect(),
         _ => Vec::new(),
     };
     let slow: Vec<VecD<D>> = match smooth {
-        true => p.velocity.iter().map(|uk| uk / tau_u).collect(),
+        true => (0..s.velocity.len()).map(|i| collided(i) / tau_u).collect(),
         false => Vec::new(),
     };
     (0..p.n_owned)
@@ -444,7 +460,64 @@ pub fn solve(
 mod tests {
     use super::*;
 
+    use crate::case::Case;
+    use crate::model::particles::Kind;
     use crate::step::exchange::Serial;
+    use std::path::Path;
+
+    /// The relaxed source of a block of 7 × 7 fluid particles of the still-water case, at rest
+    /// at the step's start, after a step of `dt` under gravity in which the middle particle's
+    /// collisions changed its velocity by `du`; `predicted` says whether the step keeps u*
+    /// from before the collisions, as the step does for this source.
+    fn relaxed_source(dt: f64, du: VecD<2>, predicted: bool) -> Vec<f64> {
+        let case = Case::from_file(Path::new("cases/hydrostatic_2d.toml")).unwrap();
+        let m = Model::<2>::new(&case);
+        let mut p = Particles::<2>::new();
+        for i in 0..7 {
+            for j in 0..7 {
+                p.push(VecD::<2>::new(i as f64, j as f64) * m.l0, Kind::Fluid);
+            }
+        }
+        p.n_owned = p.len();
+        let mut list = NeighbourList::default();
+        let r = m.pressure_search_radius;
+        list.rebuild(&p.position, p.len(), r, |_| r, None).unwrap();
+        let u_star = vec![m.gravity * dt; p.len()];
+        let mut s = StepState::<2> {
+            dt,
+            position: p.position.clone(),
+            velocity: u_star.clone(),
+            n_k: Some(vec![m.number_density.n0; p.len()]),
+            n_star: vec![m.number_density.n0; p.len()],
+            ..Default::default()
+        };
+        s.velocity[24] += du;
+        if predicted {
+            s.predicted = u_star;
+        }
+        source_terms(&p, &s, &list, &m)
+    }
+
+    #[test]
+    fn a_collision_enters_the_relaxed_source_as_a_velocity_not_a_force() {
+        // The middle particle (24) is pushed towards its right neighbour (31) by a collision.
+        let du = VecD::<2>::new(0.05, 0.0);
+        let change = |dt: f64, predicted: bool| {
+            let (with, without) = (
+                relaxed_source(dt, du, predicted),
+                relaxed_source(dt, VecD::zeros(), predicted),
+            );
+            with[31] - without[31]
+        };
+        // Relaxed over τ_u = 1 ms, the impulse's share is the same at any Δt below τ_u, and it
+        // compresses the pair (b > 0).
+        let (slow, fast) = (change(1e-4, true), change(1e-5, true));
+        assert!(slow > 0.0, "{slow}");
+        assert!((fast - slow).abs() < 1e-9 * slow, "{fast} against {slow}");
+        // Taken over Δt as a force (u* alone), it grew ten times with a step ten times shorter.
+        let (slow, fast) = (change(1e-4, false), change(1e-5, false));
+        assert!((fast / slow - 10.0).abs() < 0.5, "{fast} against {slow}");
+    }
 
     #[test]
     fn an_isolated_pair_is_unanchored_and_a_touching_pair_is_not() {
