@@ -282,12 +282,10 @@ fn source_terms<const D: usize>(
         Source::Relaxed => (0..s.velocity.len())
             .map(|i| {
                 let accel = (predicted[i] - p.velocity[i]) / dt;
-                accel
-                    + if smooth {
-                        VecD::zeros()
-                    } else {
-                        collided(i) / tau_u
-                    }
+                match smooth {
+                    true => accel,
+                    false => accel + collided(i) / tau_u,
+                }
             })
             .collect(),
         _ => Vec::new(),
