@@ -83,6 +83,10 @@ pub struct Comparison {
     pub of: usize,
     /// Per measure with any comparison, the comparisons.
     pub measures: Vec<MeasureComparison>,
+    /// The variants of the pairs left out because their run did not finish (their labels):
+    /// a run cut short is measured over another stretch of the flow, and its last frames
+    /// are those of its failure.
+    pub left_out: Vec<String>,
 }
 
 /// The comparisons by one measure.
@@ -170,13 +174,24 @@ impl Conclusions {
 
 impl Comparison {
     /// `pairs` of (candidate, reference) compared by [`PRESSURE_MEASURES`]; pairs with a variant
-    /// missing or unmeasured are left out.
+    /// missing, unmeasured or unfinished are left out.
     fn of(outcomes: &[&Outcome], pairs: &[(Key, Key)]) -> Comparison {
-        let find = |&(weight, reduction): &Key| {
+        let any = |&(weight, reduction): &Key| {
             outcomes
                 .iter()
                 .find(|o| o.variant.weight == weight && o.variant.reduction == reduction)
         };
+        let find = |key: &Key| any(key).filter(|o| o.status == RunStatus::Finished);
+        let mut left_out: Vec<String> = Vec::new();
+        for o in pairs
+            .iter()
+            .flat_map(|(new, old)| [new, old])
+            .filter_map(any)
+        {
+            if o.status != RunStatus::Finished && !left_out.contains(&o.variant.label()) {
+                left_out.push(o.variant.label());
+            }
+        }
         let measures: Vec<MeasureComparison> = PRESSURE_MEASURES
             .iter()
             .map(|&(measure, f)| MeasureComparison {
@@ -205,6 +220,7 @@ impl Comparison {
             lower,
             of,
             measures,
+            left_out,
         }
     }
 }
@@ -266,5 +282,41 @@ mod tests {
         assert_eq!(Verdict::of(2, 4), Verdict::MostlyNotSupported);
         assert_eq!(Verdict::of(1, 6), Verdict::MostlyNotSupported);
         assert_eq!(Verdict::of(0, 6), Verdict::NotSupported);
+    }
+
+    #[test]
+    fn a_run_that_did_not_finish_is_left_out_of_the_comparisons() {
+        use crate::study::paper::Variant;
+        use std::path::Path;
+        // Every variant measured alike; the Kondo–Koshizuka weight with the reduction failed,
+        // and its last frames (those of the blow-up) are far rougher than any other's.
+        let outcomes: Vec<Outcome> = Variant::all()
+            .into_iter()
+            .map(|variant| {
+                let mut o = Outcome::failed(variant, Path::new("x"), "blew up".into());
+                let failed = variant.weight == Weight::KondoKoshizuka && variant.reduction;
+                if !failed {
+                    o.status = RunStatus::Finished;
+                }
+                let base = if variant.reduction { 100.0 } else { 200.0 };
+                o.noise = vec![base];
+                o.roughness = Some(if failed { 3e13 } else { base });
+                o
+            })
+            .collect();
+        let refs: Vec<&Outcome> = outcomes.iter().collect();
+        let c = Conclusions::weigh(&refs, 1.0, 0);
+        // Standard and log, by both measures: the reduction lowers all four.
+        assert_eq!((c.reduction.lower, c.reduction.of), (4, 4));
+        assert_eq!(c.reduction.verdict, Verdict::Supported);
+        assert_eq!(c.reduction.left_out, ["Kondo–Koshizuka, reduction"]);
+        assert!(c
+            .reduction
+            .measures
+            .iter()
+            .all(|m| m.pairs.iter().all(|p| p.weight != "kondo-koshizuka")));
+        // Conclusion (1) compares no run that failed.
+        assert!(c.weights.left_out.is_empty());
+        assert_eq!(c.weights.of, 4);
     }
 }
