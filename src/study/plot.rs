@@ -181,6 +181,37 @@ pub fn draw_line_plots(
     width: u32,
     height: u32,
 ) -> Result<(), PlotError> {
+    draw_panels(path, panels, (1, panels.len()), width, height)
+}
+
+/// Draws `panels` one above the other in one PNG of `width` × `height` pixels, sharing the
+/// width: the form for histories in time, which need it more than height.
+///
+/// ```
+/// use mps::study::plot::{draw_stacked_plots, LinePlot};
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("stacked.png");
+/// let plots = vec![LinePlot::default(), LinePlot::default()];
+/// draw_stacked_plots(&path, &plots, 800, 480).unwrap(); // two empty panels, each titled so
+/// assert!(draw_stacked_plots(&path, &[], 800, 480).is_err());
+/// ```
+pub fn draw_stacked_plots(
+    path: &Path,
+    panels: &[LinePlot],
+    width: u32,
+    height: u32,
+) -> Result<(), PlotError> {
+    draw_panels(path, panels, (panels.len(), 1), width, height)
+}
+
+/// `panels` on a grid of (rows, columns), in reading order.
+fn draw_panels(
+    path: &Path,
+    panels: &[LinePlot],
+    grid: (usize, usize),
+    width: u32,
+    height: u32,
+) -> Result<(), PlotError> {
     if panels.is_empty() {
         return Err(PlotError::Empty {
             path: path.into(),
@@ -188,7 +219,7 @@ pub fn draw_line_plots(
         });
     }
     render(path, width, height, |root| {
-        let areas = root.split_evenly((1, panels.len()));
+        let areas = root.split_evenly(grid);
         for (area, plot) in areas.iter().zip(panels) {
             let Some(((x0, x1), (y0, y1))) = plot.ranges() else {
                 area.titled(&format!("{}: no data", plot.title), (FONT, 18))
@@ -206,6 +237,18 @@ pub fn draw_line_plots(
     })
 }
 
+/// How many tick labels an axis of `pixels` has room for, at one per `spacing` pixels: a
+/// fixed count crowds a narrow panel's labels into one another.
+///
+/// ```
+/// use mps::study::plot::label_count;
+/// assert_eq!(label_count(800, 90), 8);
+/// assert_eq!(label_count(120, 90), 2);
+/// ```
+pub fn label_count(pixels: u32, spacing: u32) -> usize {
+    ((pixels / spacing.max(1)) as usize).max(2)
+}
+
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 /// One panel on ranges of either kind (linear or logarithmic).
@@ -216,6 +259,7 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
+    let (w, h) = area.dim_in_pixel();
     let mut chart = ChartBuilder::on(area)
         .caption(&plot.title, (FONT, 18))
         .margin(12)
@@ -229,6 +273,9 @@ where
         .y_desc(&plot.y_label)
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
+        // The plotting area, less the label areas and margins.
+        .x_labels(label_count(w.saturating_sub(88), 70))
+        .y_labels(label_count(h.saturating_sub(80), 40))
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .light_line_style(RGBColor(235, 235, 235))

@@ -9,7 +9,9 @@ use crate::case::Case;
 use crate::model::weight::Weight;
 use crate::output::{Frame, Pvd, DUMMY, FLUID, PVD_FILE};
 use crate::study::history::{grid, quantile, Signal};
-use crate::study::plot::{draw_line_plots, draw_particles, LinePlot, ParticlePlot, Series, Style};
+use crate::study::plot::{
+    draw_line_plots, draw_particles, draw_stacked_plots, LinePlot, ParticlePlot, Series, Style,
+};
 use crate::study::validation::MARTIN_MOYCE;
 use crate::study::{create_dir, csv_number, on_path, read_frame, write_text, StudyError};
 use crate::surface::{render_povray, surface_stem, write_frame_surface, FrameSurface};
@@ -37,6 +39,12 @@ pub struct Render {
 }
 
 impl PaperStudy {
+    /// The height of a figure of `panels` histories one above the other: half the figure
+    /// height each, and never less than one figure.
+    fn stacked_height(&self, panels: usize) -> u32 {
+        (self.height / 2 * panels as u32).max(self.height)
+    }
+
     /// Figs. 6 and 8: per variant and time, the particles coloured by pressure on one scale
     /// ([`colour_scale`]). Returns the scale and per variant the (time, PNG) pairs drawn.
     #[allow(clippy::type_complexity)]
@@ -197,7 +205,12 @@ impl PaperStudy {
                 })
                 .collect();
             let path = fig.join(format!("pressure_{}.png", o.variant.slug()));
-            draw_line_plots(&path, &panels, self.width, self.height)?;
+            draw_stacked_plots(
+                &path,
+                &panels,
+                self.width,
+                self.stacked_height(panels.len()),
+            )?;
             files.push(path);
         }
         // The overlay of the six, averaged over the noise window: the raw signals on top of
@@ -236,7 +249,12 @@ impl PaperStudy {
             .collect();
         if !overlay.is_empty() {
             let path = fig.join("pressure_overlay.png");
-            draw_line_plots(&path, &overlay, self.width, self.height)?;
+            draw_stacked_plots(
+                &path,
+                &overlay,
+                self.width,
+                self.stacked_height(overlay.len()),
+            )?;
             files.push(path);
         }
         // The histories on one grid: a column per variant and probe.
