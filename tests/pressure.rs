@@ -93,10 +93,11 @@ fn still_water(weight: &str, reduction: bool) -> (Vec<f64>, f64) {
 }
 
 // The issue's bound, 0.03 in every frame after 0.5 s: with the recommended configuration nine
-// frames in ten are within it in every variant, but in each some frames are not (a global
-// over-pressure of a few steps, up to 0.63 with the Kondo-Koshizuka weight and the reduction;
-// see issue 12's note). Guarded here: nine frames in ten within the bound, for each of the six
-// variants, and the bottom probe's scatter within the issue's 3% of its mean.
+// frames in ten are within it in every variant, but in some variants some frames are not (a
+// global over-pressure of a few steps, up to 0.26 in three runs of the Kondo-Koshizuka weight
+// with the reduction; see issue 12's note). Guarded here: nine frames in ten within the bound,
+// for each of the six variants, and the bottom probe's scatter within the issue's 3% of its
+// mean.
 
 #[test]
 fn still_water_is_hydrostatic_in_nine_frames_in_ten_in_every_variant() {

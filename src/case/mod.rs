@@ -658,7 +658,7 @@ impl Default for Ppe {
             compressibility: 0.0,
             gamma: 0.01,
             divergence_time: 1e-3,
-            relaxation_time: 0.01,
+            relaxation_time: 0.02,
             smooth_divergence: true,
             clamp_negative: true,
             cluster_guard: true,
