@@ -938,5 +938,12 @@ fn a_tank_from_an_stl_box_reaches_the_hydrostatic_pressure_bound() {
     let (ratio, frames) = common::hydrostatic_ratio(&out, h, 0.5);
     assert!(frames >= 40, "{frames} frames");
     println!("STL tank: mean pressure / ρg(h − y), last 0.5 s, lower half: {ratio:.4}");
-    assert!((ratio - 1.0).abs() < 0.05, "ratio {ratio}");
+    // The rectangular tank's tolerance, from this tank's own depth: where MPS puts the free
+    // surface is uncertain by half a spacing, l0/2h (2.5% there, 20 spacings deep; 5% here, 10
+    // deep), and 2.5% for the scatter.
+    let l0 = 0.02;
+    assert!(
+        (ratio - 1.0).abs() < l0 / (2.0 * h) + 0.025,
+        "ratio {ratio}"
+    );
 }
