@@ -39,12 +39,6 @@ pub struct Render {
 }
 
 impl PaperStudy {
-    /// The height of a figure of `panels` histories one above the other: half the figure
-    /// height each, and never less than one figure.
-    fn stacked_height(&self, panels: usize) -> u32 {
-        (self.height / 2 * panels as u32).max(self.height)
-    }
-
     /// Figs. 6 and 8: per variant and time, the particles coloured by pressure on one scale
     /// ([`colour_scale`]). Returns the scale and per variant the (time, PNG) pairs drawn.
     #[allow(clippy::type_complexity)]
@@ -205,12 +199,7 @@ impl PaperStudy {
                 })
                 .collect();
             let path = fig.join(format!("pressure_{}.png", o.variant.slug()));
-            draw_stacked_plots(
-                &path,
-                &panels,
-                self.width,
-                self.stacked_height(panels.len()),
-            )?;
+            draw_stacked_plots(&path, &panels, self.width, self.height)?;
             files.push(path);
         }
         // The overlay of the six, averaged over the noise window: the raw signals on top of
@@ -249,12 +238,7 @@ impl PaperStudy {
             .collect();
         if !overlay.is_empty() {
             let path = fig.join("pressure_overlay.png");
-            draw_stacked_plots(
-                &path,
-                &overlay,
-                self.width,
-                self.stacked_height(overlay.len()),
-            )?;
+            draw_stacked_plots(&path, &overlay, self.width, self.height)?;
             files.push(path);
         }
         // The histories on one grid: a column per variant and probe.
