@@ -919,19 +919,21 @@ fn a_tank_from_an_stl_box_reaches_the_hydrostatic_pressure_bound() {
     // the STL tank is the rectangular 3D tank particle for particle (the test above), so this
     // run is that tank's too.
     let d = dir("stl-hydrostatic");
-    let h = 0.2;
+    let (h, l0) = (0.2, 0.02);
     write_stl_binary(&d.join("tank.stl"), &box_mesh([0.0; 3], [0.2, 0.3, 0.2]));
     let file = d.join("case.toml");
     std::fs::write(
         &file,
-        "[case]\nname = \"stl_hydrostatic\"\ndimension = 3\n\
+        format!(
+            "[case]\nname = \"stl_hydrostatic\"\ndimension = 3\n\
          [[geometry.parts]]\nkind = \"wall\"\nshape = \"mesh\"\nfile = \"tank.stl\"\n\
          side = \"inside\"\n\
          [[geometry.parts]]\nkind = \"fluid\"\nshape = \"box\"\norigin = [0, 0, 0]\n\
          size = [0.2, 0.2, 0.2]\n\
          [physics]\ngravity = [0.0, -9.81, 0.0]\n\
-         [numerics]\nmethod = \"stabilised\"\nl0 = 0.02\ncourant = 0.1\ndt_max = 5.0e-4\n\
-         [run]\nend_time = 1.0\noutput_interval = 0.01\n",
+         [numerics]\nmethod = \"stabilised\"\nl0 = {l0}\ncourant = 0.1\ndt_max = 5.0e-4\n\
+         [run]\nend_time = 1.0\noutput_interval = 0.01\n"
+        ),
     )
     .unwrap();
     let out = run_beside(&file);
@@ -941,7 +943,6 @@ fn a_tank_from_an_stl_box_reaches_the_hydrostatic_pressure_bound() {
     // The rectangular tank's tolerance, from this tank's own depth: where MPS puts the free
     // surface is uncertain by half a spacing, l0/2h (2.5% there, 20 spacings deep; 5% here, 10
     // deep), and 2.5% for the scatter.
-    let l0 = 0.02;
     assert!(
         (ratio - 1.0).abs() < l0 / (2.0 * h) + 0.025,
         "ratio {ratio}"

@@ -259,12 +259,16 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
+    // The label areas beside and below the plotting area, and the margin around the panel.
+    const MARGIN: u32 = 12;
+    const X_LABELS: u32 = 44;
+    const Y_LABELS: u32 = 64;
     let (w, h) = area.dim_in_pixel();
     let mut chart = ChartBuilder::on(area)
         .caption(&plot.title, (FONT, 18))
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(64)
+        .margin(MARGIN)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(x, y)
         .map_err(|e| e.to_string())?;
     chart
@@ -273,9 +277,13 @@ where
         .y_desc(&plot.y_label)
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
-        // The plotting area, less the label areas and margins.
-        .x_labels(label_count(w.saturating_sub(88), 70))
-        .y_labels(label_count(h.saturating_sub(80), 40))
+        // Ticks for the plotting area: the panel less its label areas and margins (and, up,
+        // the caption's 12 pixels over them).
+        .x_labels(label_count(w.saturating_sub(Y_LABELS + 2 * MARGIN), 70))
+        .y_labels(label_count(
+            h.saturating_sub(X_LABELS + 2 * MARGIN + 12),
+            40,
+        ))
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .light_line_style(RGBColor(235, 235, 235))
