@@ -341,7 +341,7 @@ impl From<&Case> for CaseFile {
                 },
                 collision: n
                     .collision
-                    .with_wall_distance(Some(n.collision.wall_distance)),
+                    .with_distances(Some(n.collision.distance), Some(n.collision.wall_distance)),
                 ppe: n.ppe.with_source(Some(n.ppe.source)),
                 method: n.method,
                 surface: Some(n.surface),
@@ -1033,7 +1033,7 @@ impl NumericsTable {
                 enabled: col.enabled,
                 distance: c.number(
                     "numerics.collision.distance",
-                    col.distance,
+                    col.distance.unwrap_or(defaults.collision_distance),
                     &COLLISION_DISTANCE,
                 )?,
                 wall_distance: c.number(

@@ -366,8 +366,10 @@ impl Radii {
 /// Koshizuka's collision model: `[numerics.collision]`, each key defaulting to
 /// [`Collision::default`].
 ///
-/// `W` is the fluid–wall distance: an `f64` once the case is resolved, and an `Option<f64>` as
-/// the case file gives it, where a missing one is [`Collision::wall_default`] of the dimension.
+/// `W` is the type of the two distances: `f64` once the case is resolved, and `Option<f64>` as
+/// the case file gives them, where a missing fluid-pair distance is the method's
+/// ([`MethodDefaults::collision_distance`]) and a missing fluid–wall one is
+/// [`Collision::wall_default`] of the dimension.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(
     default,
@@ -378,7 +380,7 @@ pub struct Collision<W = f64> {
     /// Whether it runs.
     pub enabled: bool,
     /// Two fluid particles closer than this, in units of l0, and approaching, collide.
-    pub distance: f64,
+    pub distance: W,
     /// A fluid particle closer than this to a wall or dummy particle, in units of l0, and
     /// approaching it, collides with it.
     pub wall_distance: W,
@@ -387,6 +389,9 @@ pub struct Collision<W = f64> {
 }
 
 impl Collision {
+    /// Koshizuka's fluid-pair distance, 0.5 l0: the paper's method's.
+    pub const KOSHIZUKA_DISTANCE: f64 = 0.5;
+
     /// The fluid–wall distance that closes a wall of particles on the square lattice, in l0.
     ///
     /// The widest gap of the wall's lattice has its centre h = l0/2 from two wall particles in
@@ -418,11 +423,11 @@ impl Collision {
 }
 
 impl<W> Collision<W> {
-    /// The same model with another fluid–wall distance.
-    pub fn with_wall_distance<T>(self, wall_distance: T) -> Collision<T> {
+    /// The same model with other distances.
+    pub fn with_distances<T>(self, distance: T, wall_distance: T) -> Collision<T> {
         Collision {
             enabled: self.enabled,
-            distance: self.distance,
+            distance,
             wall_distance,
             restitution: self.restitution,
         }
@@ -433,18 +438,18 @@ impl Default for Collision {
     fn default() -> Self {
         Collision {
             enabled: true,
-            distance: 0.5,
+            distance: Collision::KOSHIZUKA_DISTANCE,
             wall_distance: Collision::wall_default(2),
             restitution: 0.2,
         }
     }
 }
 
-/// The case file's defaults: the fluid–wall distance of the dimension, the rest as
-/// [`Collision::default`].
+/// The case file's defaults: the fluid-pair distance of the method, the fluid–wall one of the
+/// dimension, the rest as [`Collision::default`].
 impl Default for Collision<Option<f64>> {
     fn default() -> Self {
-        Collision::<f64>::default().with_wall_distance(None)
+        Collision::<f64>::default().with_distances(None, None)
     }
 }
 
@@ -557,7 +562,7 @@ display_as_choice_name!(GradientForm);
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// The paper's method as its text states it: the density source, n* < β n0, p̂ = min p,
-    /// no shifting.
+    /// no shifting, Koshizuka's collisions at 0.5 l0.
     #[default]
     Paper,
     /// The recommended configuration (cases/README.md says why): see [`Method::defaults`].
@@ -577,6 +582,8 @@ pub struct MethodDefaults {
     pub gradient: GradientForm,
     /// The shifting coefficient.
     pub shifting: f64,
+    /// The collision model's fluid-pair distance, in l0.
+    pub collision_distance: f64,
 }
 
 impl Method {
@@ -588,12 +595,16 @@ impl Method {
                 surface: SurfaceRule::NumberDensity,
                 gradient: GradientForm::Min,
                 shifting: 0.0,
+                collision_distance: Collision::KOSHIZUKA_DISTANCE,
             },
             Method::Stabilised => MethodDefaults {
                 source: Source::Relaxed,
                 surface: SurfaceRule::NeighbourCount,
                 gradient: GradientForm::Sum,
                 shifting: 0.05,
+                // With p = 0 on the surface particles, the sum form puts no pressure between
+                // two of them: only the collisions keep them apart (cases/README.md).
+                collision_distance: 0.6,
             },
         }
     }
@@ -870,8 +881,8 @@ impl Case {
     }
 
     /// Switches to the defaults of `method` (the studies' configurations): the source, the
-    /// free-surface rule, the gradient and the shifting become the method's, whatever the file
-    /// set.
+    /// free-surface rule, the gradient, the shifting and the fluid-pair collision distance
+    /// become the method's, whatever the file set.
     pub fn set_method(&mut self, method: Method) {
         let (n, d) = (&mut self.numerics, method.defaults());
         n.method = method;
@@ -879,6 +890,7 @@ impl Case {
         n.surface = d.surface;
         n.gradient = d.gradient;
         n.shifting = d.shifting;
+        n.collision.distance = d.collision_distance;
     }
 
     /// Sets the end time (the command line's `--end-time`).
@@ -1169,6 +1181,28 @@ mod tests {
             too_coarse, case,
             "a refused spacing leaves the case as it was"
         );
+    }
+
+    #[test]
+    fn the_collision_distance_is_the_methods_unless_the_file_gives_one() {
+        let distance = |text: &str, method: Option<Method>| {
+            let mut case = Case::from_toml(text, Path::new("small.toml")).unwrap();
+            if let Some(m) = method {
+                case.set_method(m);
+            }
+            case.numerics.collision.distance
+        };
+        let stabilised = SMALL.replace("l0 = 0.01\n", "l0 = 0.01\nmethod = \"stabilised\"\n");
+        assert_eq!(distance(SMALL, None), Collision::KOSHIZUKA_DISTANCE);
+        assert_eq!(distance(&stabilised, None), 0.6);
+        assert_eq!(distance(SMALL, Some(Method::Stabilised)), 0.6);
+        assert_eq!(distance(&stabilised, Some(Method::Paper)), 0.5);
+        let given = format!("{stabilised}[numerics.collision]\ndistance = 0.55\n");
+        assert_eq!(distance(&given, None), 0.55);
+        // Written back as the case file a run leaves, and read again: the same distance.
+        let case = Case::from_toml(&given, Path::new("small.toml")).unwrap();
+        let again = Case::from_toml(&case.to_toml(), Path::new("case.toml")).unwrap();
+        assert_eq!(again.numerics.collision, case.numerics.collision);
     }
 
     #[test]
