@@ -258,4 +258,10 @@ fn set_and_method_options_are_checked_like_the_file() {
     assert!(o.status.success(), "{}", text(&o));
     let t = text(&o);
     assert!(t.contains("density"), "{t}");
+    // The fluid-pair collision distance is the method's too.
+    assert!(t.contains("fluid pairs within 0.5 l0"), "{t}");
+    let o = mps(&["check", HYDROSTATIC]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("fluid pairs within 0.6 l0"), "{t}");
 }

@@ -126,14 +126,16 @@ fn report<const D: usize>(petsc: &Petsc, case: &Case, size: &Size) -> anyhow::Re
         "method: {}; PPE source: {}; free surface: {}; gradient: {}; shifting: {}\n",
         n.method, n.ppe.source, n.surface, n.gradient, n.shifting
     );
-    out += &format!(
-        "collision: {}\n",
-        if case.numerics.collision.enabled {
-            "on"
-        } else {
-            "off"
-        }
-    );
+    let c = &n.collision;
+    out += &if c.enabled {
+        format!(
+            "collision: on; fluid pairs within {} l0, fluid and wall within {} l0; \
+             restitution {}\n",
+            c.distance, c.wall_distance, c.restitution
+        )
+    } else {
+        "collision: off\n".to_string()
+    };
     super::print(petsc, &out)?;
     Ok(ExitCode::SUCCESS)
 }
