@@ -1196,7 +1196,10 @@ mod tests {
         assert_eq!(distance(SMALL, None), Collision::KOSHIZUKA_DISTANCE);
         assert_eq!(distance(&stabilised, None), 0.6);
         assert_eq!(distance(SMALL, Some(Method::Stabilised)), 0.6);
-        assert_eq!(distance(&stabilised, Some(Method::Paper)), 0.5);
+        assert_eq!(
+            distance(&stabilised, Some(Method::Paper)),
+            Collision::KOSHIZUKA_DISTANCE
+        );
         let given = format!("{stabilised}[numerics.collision]\ndistance = 0.55\n");
         assert_eq!(distance(&given, None), 0.55);
         // Written back as the case file a run leaves, and read again: the same distance.

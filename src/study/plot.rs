@@ -259,10 +259,12 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    // The label areas beside and below the plotting area, and the margin around the panel.
+    // The label areas beside and below the plotting area, the margin around the panel, and
+    // the room the caption takes above the plotting area.
     const MARGIN: u32 = 12;
     const X_LABELS: u32 = 44;
     const Y_LABELS: u32 = 64;
+    const CAPTION: u32 = 12;
     let (w, h) = area.dim_in_pixel();
     let mut chart = ChartBuilder::on(area)
         .caption(&plot.title, (FONT, 18))
@@ -277,11 +279,10 @@ where
         .y_desc(&plot.y_label)
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
-        // Ticks for the plotting area: the panel less its label areas and margins (and, up,
-        // the caption's 12 pixels over them).
+        // Ticks for the plotting area: the panel less its label areas, margins and caption.
         .x_labels(label_count(w.saturating_sub(Y_LABELS + 2 * MARGIN), 70))
         .y_labels(label_count(
-            h.saturating_sub(X_LABELS + 2 * MARGIN + 12),
+            h.saturating_sub(X_LABELS + 2 * MARGIN + CAPTION),
             40,
         ))
         .label_style((FONT, 13))
