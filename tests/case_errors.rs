@@ -122,7 +122,7 @@ fn unknown_keys_deep_in_tables_and_in_arrays_of_tables_are_named_with_their_tabl
         e.contains(
             "`numerics.ppe` holds: source, relaxation, compressibility, gamma, \
              divergence_time, relaxation_time, smooth_divergence, clamp_negative, \
-             cluster_guard"
+             cluster_guard, surface_mirror"
         ),
         "{e}"
     );

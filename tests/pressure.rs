@@ -1,6 +1,6 @@
 //! The pressure field in single frames (issue 12): still water with the recommended
 //! configuration for the six variants and at two fixed time steps, with the scan's surface
-//! rule, the area probe, and the options' errors. The dam-break figures are checked in
+//! rule and with the mirrored surface condition, the area probe, and the options' errors. The dam-break figures are checked in
 //! tests/dam_break.rs.
 //!
 //! Each run is a subprocess (PETSc is initialised once per process; tests are threads).
@@ -203,6 +203,64 @@ fn the_scan_keeps_still_water_within_the_bound_in_every_frame() {
     let worst = quantile(&e, 1.0);
     assert!(worst <= 0.03, "worst frame {worst}");
     assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
+}
+
+#[test]
+fn the_mirrored_surface_holds_the_top_row_up_and_apart() {
+    // With p = 0 at the surface particles, the sum form gives them half the support gravity
+    // needs: the top row sinks into the next and pairs up (with the Kondo–Koshizuka weight and
+    // the reduction, pairs 0.56 l0 apart, the top row's n* 1.26 times the interior's in the
+    // median frame, 11 frames over 0.03). With p = 0 mirrored half a spacing beyond them they
+    // carry about ρ g l0/2 and hold: in this run no pair nearer than 0.80 l0, the surface's mean
+    // pressure 50-69 Pa in every frame, the worst frame 0.017 (cases/README.md).
+    let dir = run(
+        "mirror-kondo-koshizuka",
+        HYDROSTATIC,
+        &[
+            "--weight",
+            "kondo-koshizuka",
+            "--set",
+            "numerics.ppe.surface_mirror=true",
+        ],
+    );
+    let (e, mean, sd) = frames_and_probe("mirrored surface, Kondo–Koshizuka weight", &dir);
+    let worst = quantile(&e, 1.0);
+    assert!(worst <= 0.03, "worst frame {worst}");
+    assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
+    // ρ g l0/2, the pressure at a surface particle's centre; ±25% for the top row's disorder
+    // (its particles' depths scatter by about a fifth of a spacing).
+    let half_spacing = 1000.0 * 9.81 * 0.5 * L0;
+    let pvd = Pvd::read(&dir.join("particles.pvd")).unwrap();
+    for entry in pvd.entries().iter().filter(|e| e.time > 0.5) {
+        let f = read_vtu(&dir.join(&entry.file)).unwrap();
+        let fluid: Vec<usize> = (0..f.len()).filter(|&i| f.particle_type[i] == 0).collect();
+        let surface: Vec<f64> = fluid
+            .iter()
+            .filter(|&&i| f.free_surface[i] != 0)
+            .map(|&i| f.pressure[i])
+            .collect();
+        let p = surface.iter().sum::<f64>() / surface.len() as f64;
+        assert!(
+            (p / half_spacing - 1.0).abs() <= 0.25,
+            "t = {}: the surface's mean pressure {p} Pa against {half_spacing} Pa",
+            entry.time
+        );
+        // The collisions act within 0.6 l0: a pair nearer than 0.7 l0 is one that pressure
+        // did not hold apart.
+        let mut least = f64::INFINITY;
+        for (k, &i) in fluid.iter().enumerate() {
+            for &j in &fluid[k + 1..] {
+                let (a, b) = (f.positions[i], f.positions[j]);
+                least = least.min(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+            }
+        }
+        assert!(
+            least >= 0.7 * L0,
+            "t = {}: a pair {} l0 apart",
+            entry.time,
+            least / L0
+        );
+    }
 }
 
 #[test]

@@ -1082,6 +1082,7 @@ impl NumericsTable {
                 smooth_divergence: ppe.smooth_divergence,
                 clamp_negative: ppe.clamp_negative,
                 cluster_guard: ppe.cluster_guard,
+                surface_mirror: ppe.surface_mirror,
             },
             method: self.method,
             surface: self.surface.unwrap_or(defaults.surface),

@@ -654,6 +654,9 @@ pub struct Ppe<S = Source> {
     /// Whether clusters of particles that touch no free-surface particle get p = 0 (else the
     /// matrix is singular).
     pub cluster_guard: bool,
+    /// Whether p = 0 holds half a spacing beyond the free-surface particles, by mirrored
+    /// ghosts, rather than at them ([`crate::step::pressure`]).
+    pub surface_mirror: bool,
 }
 
 impl<S> Ppe<S> {
@@ -669,6 +672,7 @@ impl<S> Ppe<S> {
             smooth_divergence: self.smooth_divergence,
             clamp_negative: self.clamp_negative,
             cluster_guard: self.cluster_guard,
+            surface_mirror: self.surface_mirror,
         }
     }
 }
@@ -685,6 +689,7 @@ impl Default for Ppe {
             smooth_divergence: true,
             clamp_negative: true,
             cluster_guard: true,
+            surface_mirror: false,
         }
     }
 }

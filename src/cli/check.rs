@@ -123,8 +123,16 @@ fn report<const D: usize>(petsc: &Petsc, case: &Case, size: &Size) -> anyhow::Re
     );
     let n = &case.numerics;
     out += &format!(
-        "method: {}; PPE source: {}; free surface: {}; gradient: {}; shifting: {}\n",
-        n.method, n.ppe.source, n.surface, n.gradient, n.shifting
+        "method: {}; PPE source: {}; free surface: {} (p = 0 {}); gradient: {}; shifting: {}\n",
+        n.method,
+        n.ppe.source,
+        n.surface,
+        match n.ppe.surface_mirror {
+            true => "l0/2 beyond its particles, mirrored",
+            false => "at its particles",
+        },
+        n.gradient,
+        n.shifting
     );
     let c = &n.collision;
     out += &if c.enabled {

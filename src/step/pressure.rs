@@ -21,7 +21,14 @@
 //! [`PressureSolver`]): a particle on the free surface gets the row d p_i = 0, with d the
 //! diagonal of a full interior row, and no other row refers to it (its value is eliminated
 //! into the diagonals above), so the matrix stays symmetric positive definite and the other
-//! rows are those of the system without it. γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
+//! rows are those of the system without it.
+//!
+//! With `surface_mirror`, p = 0 holds half a spacing beyond the free-surface particles, where
+//! the fluid that a particle stands for ends, rather than at their centres: a surface particle
+//! gets the row Σ_j a_ij (p_i − p_j) + (2d/(n0 λ)) c_i p_i = 0 of its mirrored ghosts
+//! ([`mirror_coefficient`]) and carries an unknown like the others. Its pressure is then about
+//! ρ g l0/2 under a flat surface, and the sum form of the gradient gives it the full support
+//! against gravity that p = 0 halves (cases/README.md). γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
 //! (2001); both are off (1 and 0) in the paper's case.
 //!
 //! Under MPI each rank assembles the rows of its owned unknowns, numbered after those of the
@@ -50,7 +57,8 @@ pub struct Ppe {
     pub rhs: Vec<f64>,
     /// The (local) particle of each row.
     pub particle: Vec<u32>,
-    /// Per row, whether it is a Dirichlet row (p = 0: the free surface, or a cluster guarded).
+    /// Per row, whether it is a Dirichlet row (p = 0: the free surface unless it is mirrored,
+    /// or a cluster guarded).
     pub dirichlet: Vec<bool>,
     /// Every particle's unknown (global row), −1 for none (no pressure, or Dirichlet): owned,
     /// then halo.
@@ -76,7 +84,9 @@ pub fn assemble<const D: usize>(
     m: &Model<D>,
     x: &mut dyn Exchange<D>,
 ) -> Ppe {
-    let mut surface = s.surface.to_vec();
+    // The rows with p = 0: the free surface's, unless it is mirrored, and the guarded ones.
+    let mirror = m.numerics.ppe.surface_mirror;
+    let mut surface: Vec<bool> = s.surface.iter().map(|&f| f && !mirror).collect();
     let mut guarded = 0;
     loop {
         let (ppe, anchored) = assemble_once(p, s, &surface, neighbours, weights, m, x);
@@ -121,6 +131,8 @@ fn assemble_once<const D: usize>(
         .map(|i| i as u32)
         .collect();
     let dirichlet: Vec<bool> = particle.iter().map(|&i| surface[i as usize]).collect();
+    let mirror = m.numerics.ppe.surface_mirror;
+    let n0_lap = m.laplacian.n0;
     let (first_row, global_rows) = x.offset(particle.len());
     let unknowns = x.sum(dirichlet.iter().filter(|&&d| !d).count() as u64) as usize;
     let mut unknown = vec![-1 as Index; n_all];
@@ -209,6 +221,14 @@ fn assemble_once<const D: usize>(
                 row.clear();
                 let mut diag = diag_extra;
                 let mut touches_dirichlet = false;
+                // A mirrored surface row: its ghosts beyond the surface add to the diagonal,
+                // and they anchor it as a Dirichlet neighbour would.
+                let mirrored = mirror && s.surface[i];
+                if mirrored {
+                    let c = mirror_coefficient(i, &s.position, neighbours, weights, n0_lap, m.l0);
+                    diag += coef * c;
+                    touches_dirichlet = c > 0.0;
+                }
                 for (j, w) in pairs(i) {
                     let a = coef * w;
                     diag += a;
@@ -225,7 +245,8 @@ fn assemble_once<const D: usize>(
                     (*c, *v) = *e;
                 }
                 at += row.len();
-                rhs[k] = source[i];
+                // A surface particle's n* lacks the missing neighbours' share: no source.
+                rhs[k] = if mirrored { 0.0 } else { source[i] };
                 anchored[k] = touches_dirichlet || diag_extra > 0.0;
             }
             debug_assert_eq!(at, col.len());
@@ -249,6 +270,33 @@ fn assemble_once<const D: usize>(
         },
         anchored,
     )
+}
+
+/// c_i of a mirrored free-surface row, Σ_j a_ij (p_i − p_j) + (2d/(n0 λ)) c_i p_i = 0: the
+/// ghosts beyond the surface, mirrored about the plane l0/2 out along the normal, carry
+/// p_g = −p of their mirror, the linear continuation of a field that vanishes there, so that
+/// Σ_g w_g (p_g − p_i) = −(2 p_i/l0) Σ_g w_g (r_ig·n). The ghosts are the lattice's missing
+/// neighbours, whose Σ w r is −Σ_j w_ij r_ij over every kind present, hence
+/// c_i = (2/l0)|Σ_j w_ij r_ij|, at least 2(n0 − n_i) (every missing neighbour one spacing out:
+/// a drop).
+fn mirror_coefficient<const D: usize>(
+    i: usize,
+    x: &[VecD<D>],
+    neighbours: &NeighbourList,
+    weights: &PairValues<f64>,
+    n0: f64,
+    l0: f64,
+) -> f64 {
+    let (js, ws) = neighbours.pairs(weights, i);
+    let (mut n, mut moment) = (0.0, VecD::<D>::zeros());
+    for (&j, &w) in js.iter().zip(ws) {
+        if w == OUTSIDE {
+            continue;
+        }
+        n += w;
+        moment += (x[j as usize] - x[i]) * w;
+    }
+    (2.0 / l0 * moment.norm()).max(2.0 * (n0 - n))
 }
 
 /// b_i of the case's [`Source`] for every owned particle (0 where no row reads it).
@@ -515,6 +563,53 @@ mod tests {
         // Taken over Δt as a force (u* alone), it grew ten times with a step ten times shorter.
         let (slow, fast) = (change(1e-4, false), change(1e-5, false));
         assert!((fast / slow - 10.0).abs() < 0.5, "{fast} against {slow}");
+    }
+
+    #[test]
+    fn the_mirror_coefficient_is_the_missing_ghosts_sum() {
+        // A flat surface: the lattice's rows y ≤ 0, particle 0 in the top row's middle. Its
+        // ghosts are the lattice's sites above, at heights y = l0, 2 l0, …: c = (2/l0) Σ w y.
+        for reduction in [true, false] {
+            let mut case = Case::from_file(Path::new("cases/hydrostatic_2d.toml")).unwrap();
+            case.set_radius_reduction(reduction);
+            let m = Model::<2>::new(&case);
+            let k = &m.laplacian;
+            let mut p = Particles::<2>::new();
+            p.push(VecD::<2>::zeros(), Kind::Fluid);
+            let mut ghosts = 0.0;
+            for i in -6..=6 {
+                for j in -6..=6 {
+                    let r = VecD::<2>::new(i as f64, j as f64) * m.l0;
+                    if (i, j) == (0, 0) {
+                        continue;
+                    }
+                    if j <= 0 {
+                        p.push(r, Kind::Fluid);
+                    } else if let Some((w, _)) = k.weight_at(&r) {
+                        ghosts += w * r[1];
+                    }
+                }
+            }
+            p.n_owned = p.len();
+            let mut list = NeighbourList::default();
+            let re = m.pressure_search_radius;
+            list.rebuild(&p.position, 1, re, |_| re, None).unwrap();
+            let mut w = PairValues::default();
+            crate::model::operators::pair_weights(k, &p.position, &list, &mut w);
+            let c = mirror_coefficient(0, &p.position, &list, &w, k.n0, m.l0);
+            let expected = 2.0 / m.l0 * ghosts;
+            assert!(
+                (c - expected).abs() < 1e-12 * expected,
+                "{c} against {expected}"
+            );
+            // Every missing neighbour lies at least one spacing out: c ≥ 2(n0 − n).
+            let n: f64 = list.pairs(&w, 0).1.iter().filter(|&&w| w != OUTSIDE).sum();
+            assert!(
+                c >= 2.0 * (k.n0 - n) - 1e-12,
+                "{c} against {}",
+                2.0 * (k.n0 - n)
+            );
+        }
     }
 
     #[test]
