@@ -182,6 +182,22 @@ fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
     );
 }
 
+/// Still water with the Kondo–Koshizuka weight and the reduction, with the option `set`
+/// (`key=value`): every frame after 0.5 s within the bound, 0.03, and the bottom probe's
+/// standard deviation within 3% of its mean.
+fn kondo_koshizuka_within_the_bound(name: &str, set: &str) -> PathBuf {
+    let dir = run(
+        name,
+        HYDROSTATIC,
+        &["--weight", "kondo-koshizuka", "--set", set],
+    );
+    let (e, mean, sd) = frames_and_probe(name, &dir);
+    let worst = quantile(&e, 1.0);
+    assert!(worst <= 0.03, "{name}: worst frame {worst}");
+    assert!(sd / mean <= 0.03, "{name}: bottom probe ± {}", sd / mean);
+    dir
+}
+
 #[test]
 fn the_scan_keeps_still_water_within_the_bound_in_every_frame() {
     // The Kondo–Koshizuka weight with the reduction, the variant whose surface crowds the most:
@@ -189,20 +205,7 @@ fn the_scan_keeps_still_water_within_the_bound_in_every_frame() {
     // and moves the whole field (11 frames over 0.03 in this run, the worst 0.093). The scan
     // keeps it on the surface: every frame within the bound (the worst 0.020 in this
     // run, 0.021 in three runs with τ_n moved by 1e-5; cases/README.md).
-    let dir = run(
-        "scan-kondo-koshizuka",
-        HYDROSTATIC,
-        &[
-            "--weight",
-            "kondo-koshizuka",
-            "--set",
-            "numerics.surface=scan",
-        ],
-    );
-    let (e, mean, sd) = frames_and_probe("scan, Kondo–Koshizuka weight", &dir);
-    let worst = quantile(&e, 1.0);
-    assert!(worst <= 0.03, "worst frame {worst}");
-    assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
+    kondo_koshizuka_within_the_bound("scan-kondo-koshizuka", "numerics.surface=scan");
 }
 
 #[test]
@@ -213,20 +216,10 @@ fn the_mirrored_surface_holds_the_top_row_up_and_apart() {
     // median frame, 11 frames over 0.03). With p = 0 mirrored half a spacing beyond them they
     // carry about ρ g l0/2 and hold: in this run no pair nearer than 0.80 l0, the surface's mean
     // pressure 50-69 Pa in every frame, the worst frame 0.017 (cases/README.md).
-    let dir = run(
+    let dir = kondo_koshizuka_within_the_bound(
         "mirror-kondo-koshizuka",
-        HYDROSTATIC,
-        &[
-            "--weight",
-            "kondo-koshizuka",
-            "--set",
-            "numerics.ppe.surface_mirror=true",
-        ],
+        "numerics.ppe.surface_mirror=true",
     );
-    let (e, mean, sd) = frames_and_probe("mirrored surface, Kondo–Koshizuka weight", &dir);
-    let worst = quantile(&e, 1.0);
-    assert!(worst <= 0.03, "worst frame {worst}");
-    assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
     // ρ g l0/2, the pressure at a surface particle's centre; ±25% for the top row's disorder
     // (its particles' depths scatter by about a fifth of a spacing).
     let half_spacing = 1000.0 * 9.81 * 0.5 * L0;
