@@ -1,7 +1,7 @@
 //! The pressure field in single frames (issue 12): still water with the recommended
 //! configuration for the six variants and at two fixed time steps, with the scan's surface
-//! rule and with the mirrored surface condition, the area probe, and the options' errors. The dam-break figures are checked in
-//! tests/dam_break.rs.
+//! rule and with the mirrored surface condition, the area probe, and the options' errors. The
+//! dam-break figures are checked in tests/dam_break.rs.
 //!
 //! Each run is a subprocess (PETSc is initialised once per process; tests are threads).
 

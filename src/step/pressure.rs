@@ -21,15 +21,16 @@
 //! [`PressureSolver`]): a particle on the free surface gets the row d p_i = 0, with d the
 //! diagonal of a full interior row, and no other row refers to it (its value is eliminated
 //! into the diagonals above), so the matrix stays symmetric positive definite and the other
-//! rows are those of the system without it.
+//! rows are those of the system without it. γ_r is the relaxation coefficient, α the
+//! artificial compressibility of Ikeda et al. (2001); both are off (1 and 0) in the paper's
+//! case.
 //!
 //! With `surface_mirror`, p = 0 holds half a spacing beyond the free-surface particles, where
 //! the fluid that a particle stands for ends, rather than at their centres: a surface particle
 //! gets the row Σ_j a_ij (p_i − p_j) + (2d/(n0 λ)) c_i p_i = 0 of its mirrored ghosts
 //! ([`mirror_coefficient`]) and carries an unknown like the others. Its pressure is then about
 //! ρ g l0/2 under a flat surface, and the sum form of the gradient gives it the full support
-//! against gravity that p = 0 halves (cases/README.md). γ_r is the relaxation coefficient, α the artificial compressibility of Ikeda et al.
-//! (2001); both are off (1 and 0) in the paper's case.
+//! against gravity that p = 0 halves (cases/README.md).
 //!
 //! Under MPI each rank assembles the rows of its owned unknowns, numbered after those of the
 //! ranks before it (so each rank's rows are contiguous, as `mpiaij` wants them), and learns the
