@@ -1,7 +1,7 @@
 # Set-up and the two everyday commands (see README.md):
 #   make demo   build (release) and run the main job
 #   make test   install what the tests need, then run them (profile `ci`)
-#   make lint   cargo fmt --check and clippy with warnings as errors
+#   make lint   cargo fmt --check, clippy and rustdoc with warnings as errors
 # Both install the Debian packages below first, and only those that are missing.
 
 SHELL := /bin/bash
@@ -67,6 +67,7 @@ deps:
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --all-targets --workspace -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --workspace
 
 clean:
 	$(CARGO) clean

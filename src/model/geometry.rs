@@ -432,7 +432,7 @@ fn fill<const D: usize>(case: &Case, mut emit: impl FnMut(&[i64; D], Kind, Sourc
     }
 }
 
-/// What [`fill`] makes of a case with parts.
+/// What `fill` makes of a case with parts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Survey {
     /// The particles of each kind.

@@ -216,7 +216,7 @@ pub fn front_scales(case: &Case) -> (f64, f64) {
 const TIME_TOLERANCE: f64 = 1e-12;
 
 /// The first time of the grid `origin + k · interval` (k = 1, 2, …) after `t` (by more than
-/// [`TIME_TOLERANCE`]), computed at once rather than by adding `interval` until it is passed,
+/// `TIME_TOLERANCE`), computed at once rather than by adding `interval` until it is passed,
 /// which never ends for an interval that is 0, negative, NaN or below the resolution of `t`.
 /// For those the result is not after `t`, so the output falls due at every step.
 ///

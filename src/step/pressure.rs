@@ -28,7 +28,7 @@
 //! With `surface_mirror`, p = 0 holds half a spacing beyond the free-surface particles, where
 //! the fluid that a particle stands for ends, rather than at their centres: a surface particle
 //! gets the row Σ_j a_ij (p_i − p_j) + (2d/(n0 λ)) c_i p_i = 0 of its mirrored ghosts
-//! ([`mirror_coefficient`]) and carries an unknown like the others. Its pressure is then about
+//! (`mirror_coefficient`) and carries an unknown like the others. Its pressure is then about
 //! ρ g l0/2 under a flat surface, and the sum form of the gradient gives it the full support
 //! against gravity that p = 0 halves (cases/README.md).
 //!
