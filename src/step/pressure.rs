@@ -133,7 +133,6 @@ fn assemble_once<const D: usize>(
         .collect();
     let dirichlet: Vec<bool> = particle.iter().map(|&i| surface[i as usize]).collect();
     let mirror = m.numerics.ppe.surface_mirror;
-    let n0_lap = m.laplacian.n0;
     let (first_row, global_rows) = x.offset(particle.len());
     let unknowns = x.sum(dirichlet.iter().filter(|&&d| !d).count() as u64) as usize;
     let mut unknown = vec![-1 as Index; n_all];
@@ -226,7 +225,8 @@ fn assemble_once<const D: usize>(
                 // and they anchor it as a Dirichlet neighbour would.
                 let mirrored = mirror && s.surface[i];
                 if mirrored {
-                    let c = mirror_coefficient(i, &s.position, neighbours, weights, n0_lap, m.l0);
+                    let n0 = m.laplacian.n0;
+                    let c = mirror_coefficient(i, &s.position, neighbours, weights, n0, m.l0);
                     diag += coef * c;
                     touches_dirichlet = c > 0.0;
                 }
@@ -604,7 +604,7 @@ mod tests {
                 "{c} against {expected}"
             );
             // Every missing neighbour lies at least one spacing out: c ≥ 2(n0 − n).
-            let n: f64 = list.pairs(&w, 0).1.iter().filter(|&&w| w != OUTSIDE).sum();
+            let n = crate::model::operators::number_density(0, &p.position, list.of(0), k);
             assert!(
                 c >= 2.0 * (k.n0 - n) - 1e-12,
                 "{c} against {}",
