@@ -287,6 +287,13 @@ fn values_out_of_range_are_refused_with_what_is_allowed() {
             "≥ 0 and at most 1",
         ),
         (
+            "shifting-time",
+            "courant = 0.1",
+            "courant = 0.1\nshifting_time = 0",
+            "numerics.shifting_time` = 0:",
+            "> 0 and at most 1e3",
+        ),
+        (
             "method",
             "courant = 0.1",
             "courant = 0.1\nmethod = \"stable\"",

@@ -152,6 +152,41 @@ fn still_water_does_not_depend_on_the_time_step() {
 }
 
 #[test]
+fn shifting_per_second_keeps_still_water_within_the_bound_at_a_long_step() {
+    // At a fixed 1e-3 s the shifting's coefficient per step (0.05) rearranges half as much per
+    // second as at the case's 5e-4 s, and the bottom rows' arrangement drifts: 6 frames over
+    // 0.03 in each of three runs, the worst 0.035–0.037, the bottom probe 3.7% over ρ g (h − y).
+    // With `shifting_time` the rearrangement is 1/τ_s per second at every step (here 300 per
+    // second, at most 0.3 a step): none over in three runs, the worst 0.017–0.020
+    // (cases/README.md).
+    let dir = run(
+        "shifting-time-dt1e-3",
+        HYDROSTATIC,
+        &[
+            "--set",
+            "numerics.dt_max=1e-3",
+            "--set",
+            "numerics.courant=1",
+            "--set",
+            "numerics.shifting=0.3",
+            "--set",
+            "numerics.shifting_time=3.33e-3",
+        ],
+    );
+    let (e, mean, sd) = frames_and_probe("shifting_time, dt = 1e-3 s", &dir);
+    let worst = quantile(&e, 1.0);
+    assert!(worst <= 0.03, "worst frame {worst}");
+    assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
+    // ρ g (h − y) at the probe's particle (y = l0/2), within the uncertainty of where MPS puts
+    // the surface (l0/2h = 2.5%).
+    let expected = 1000.0 * 9.81 * (DEPTH - 0.5 * L0);
+    assert!(
+        (mean / expected - 1.0).abs() <= 0.025,
+        "bottom probe {mean} against {expected}"
+    );
+}
+
+#[test]
 fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
     // At Δt = 1e-3 s the count rule alone flags interior particles whose disordered neighbours
     // have just left its radius: p = 0 inside the water, and the field jumps (worst frame 0.76,

@@ -229,6 +229,7 @@ pub(super) struct NumericsTable {
     pub asymmetry: f64,
     pub gradient: Option<GradientForm>,
     pub shifting: Option<f64>,
+    pub shifting_time: Option<f64>,
 }
 
 /// `[numerics.ppe]`: the source's default is the method's.
@@ -254,6 +255,7 @@ impl Default for NumericsTable {
             asymmetry: 0.2,
             gradient: None,
             shifting: None,
+            shifting_time: None,
         }
     }
 }
@@ -349,6 +351,7 @@ impl From<&Case> for CaseFile {
                 asymmetry: n.asymmetry,
                 gradient: Some(n.gradient),
                 shifting: Some(n.shifting),
+                shifting_time: n.shifting_time,
             }),
             run: Some(RunTable {
                 end_time: Some(r.end_time),
@@ -1094,6 +1097,10 @@ impl NumericsTable {
                 self.shifting.unwrap_or(defaults.shifting),
                 &SHIFTING,
             )?,
+            shifting_time: self
+                .shifting_time
+                .map(|t| c.number("numerics.shifting_time", t, &TIME_SCALE))
+                .transpose()?,
             neighbour_skin: c.number("numerics.neighbour_skin", self.neighbour_skin, &SKIN)?,
         })
     }

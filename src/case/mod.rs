@@ -737,8 +737,13 @@ pub struct Numerics {
     pub gradient: GradientForm,
     /// The particle shifting coefficient A (0 = off): after the correction, a fluid particle
     /// off the free surface moves by δr_i = −A l0² ⟨∇C⟩_i, ⟨∇C⟩_i = (d/n0) Σ_j r_ij w_ij/|r_ij|²
-    /// (Fick's law, Lind et al. 2012), at most 0.1 l0.
+    /// (Fick's law, Lind et al. 2012), at most 0.1 l0. With [`Numerics::shifting_time`], the
+    /// most a step takes.
     pub shifting: f64,
+    /// The shifting's time scale τ_s, s, or `None`: with it, a step of Δt shifts with the
+    /// coefficient min(A, Δt/τ_s), so that the rearrangement per second, 1/τ_s, is the same at
+    /// every step and `shifting` is the most a step may take; without it, every step takes A.
+    pub shifting_time: Option<f64>,
     /// Extra reach of the neighbour search, in units of l0, so one search per step serves
     /// positions that move within the step.
     pub neighbour_skin: f64,

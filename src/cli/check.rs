@@ -132,7 +132,10 @@ fn report<const D: usize>(petsc: &Petsc, case: &Case, size: &Size) -> anyhow::Re
             false => "at its particles",
         },
         n.gradient,
-        n.shifting
+        match n.shifting_time {
+            Some(tau) => format!("Δt/{tau} s, at most {}", n.shifting),
+            None => n.shifting.to_string(),
+        }
     );
     let c = &n.collision;
     out += &if c.enabled {

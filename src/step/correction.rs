@@ -100,8 +100,29 @@ pub fn correct<const D: usize>(
     }
 }
 
+/// The shifting coefficient of a step of `dt`: `a`, or with a time scale `tau`,
+/// min(`a`, Δt/τ).
+///
+/// Per step, a coefficient shifts as much whatever the step, so that the rearrangement per
+/// second grows as the step shrinks: five times as much at Δt = 1e-4 s as at 5e-4 s. With τ it is
+/// 1/τ per second at every step, up to the most one step may take.
+///
+/// ```
+/// use mps::step::correction::coefficient;
+/// assert_eq!(coefficient(0.05, None, 1e-3), 0.05);
+/// // τ = 2 ms: Δt/τ below the cap, then the cap.
+/// assert!((coefficient(0.3, Some(2e-3), 1e-4) - 0.05).abs() < 1e-15);
+/// assert_eq!(coefficient(0.3, Some(2e-3), 1e-3), 0.3);
+/// ```
+pub fn coefficient(a: f64, tau: Option<f64>, dt: f64) -> f64 {
+    match tau {
+        Some(tau) => a.min(dt / tau),
+        None => a,
+    }
+}
+
 /// Particle shifting by Fick's law (Lind et al. 2012, J. Comput. Phys. 231:1499):
-/// δr_i = −A l0² ⟨∇C⟩_i, ⟨∇C⟩_i = (d/n0) Σ_j (r_j − r_i) w_ij/|r_j − r_i|² at r*, over every
+/// δr_i = −A l0² ⟨∇C⟩_i, A of the step ([`coefficient`]), ⟨∇C⟩_i = (d/n0) Σ_j (r_j − r_i) w_ij/|r_j − r_i|² at r*, over every
 /// kind of neighbour, for the fluid particles off the free surface with no free-surface
 /// neighbour (a surface particle would be pushed out of the fluid), each at most 0.1 l0. The
 /// velocity is left as it is: the shift is a rearrangement, not a flow. Moves the owned
@@ -115,7 +136,8 @@ pub fn shift<const D: usize>(
     surface: &[bool],
     s: &mut StepState<D>,
 ) {
-    let (a, l0, k) = (m.numerics.shifting, m.l0, &m.gradient);
+    let (l0, k) = (m.l0, &m.gradient);
+    let a = coefficient(m.numerics.shifting, m.numerics.shifting_time, s.dt);
     let r_star = &s.position;
     let dr: Vec<VecD<D>> = (0..p.n_owned)
         .into_par_iter()
