@@ -1,6 +1,8 @@
 //! Speed of the time step: particle-steps per second, ms per step, KSP iterations, preconditioner
 //! set-ups per 100 steps, the share of each phase and the peak memory per particle, for the
-//! paper's case, a 2D dam break of over 100,000 particles and a 3D one of over 300,000.
+//! paper's case (500 steps after a warm-up, and `paper-run`: its whole run to t = 1 s, the
+//! average that issue 15's aim is set in), a 2D dam break of over 100,000 particles and a 3D
+//! one of over 300,000.
 //!
 //! `cargo bench --bench step` runs every case with CG and ICC, with CG and BoomerAMG, and with
 //! BoomerAMG kept for up to 10 steps (`-mps_pc_reuse_steps 10`), each solver in its own process
@@ -14,7 +16,7 @@
 //! `MPS_BENCH_CASES=spheric` runs SPHERIC test 2 (the MARIN dam break on a box, a case built
 //! from parts) at its own spacing; it is not among the defaults.
 //!
-//! Environment: `MPS_BENCH_CASES=paper,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
+//! Environment: `MPS_BENCH_CASES=paper,paper-run,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
 //! per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
 //! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_REPEAT` how often each scaling pair is
 //! run in turn, `MPS_BENCH_SOLVERS` their solvers (options separated by `;`), `MPS_BENCH_AXIS`
@@ -63,15 +65,24 @@ fn rss_bytes() -> f64 {
         .map_or(0.0, |k| k * 1024.0)
 }
 
-/// Runs `steps` steps of `case` after a warm-up of at least `steps / 5` steps that reaches the
-/// flow time `from` (s), and prints the figures; returns the particles and the wall seconds
-/// per step (on rank 0; `None` on the others).
+/// What a benchmark times: a number of steps after a warm-up, or a whole run from t = 0.
+#[derive(Clone, Copy)]
+enum Stretch {
+    /// This many steps, after a warm-up of at least a fifth of them that reaches the flow time
+    /// (s).
+    Steps(usize, f64),
+    /// Every step from t = 0 to the case's end time (no output, so no step is cut to meet
+    /// an output time as in `mps run`).
+    Run,
+}
+
+/// Times `stretch` of `case` and prints the figures; returns the particles and the wall
+/// seconds per step (on rank 0; `None` on the others).
 fn bench<const D: usize>(
     petsc: &Petsc,
     name: &str,
     case: &Case,
-    steps: usize,
-    from: f64,
+    stretch: Stretch,
 ) -> Option<(usize, f64)> {
     set_default_options(petsc, D).unwrap();
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
@@ -88,7 +99,10 @@ fn bench<const D: usize>(
         Simulation::<D>::from_particles_on(case, geometry::build::<D>(case), 0.0, 0, exchange);
     let mut solver = PetscPressureSolver::new(petsc).unwrap();
     // A first stretch to leave the start-up (particles at rest, dt at its cap) behind.
-    let warm = (steps / 5).max(2);
+    let (warm, from, timed) = match stretch {
+        Stretch::Steps(steps, from) => ((steps / 5).max(2), from, Some(steps)),
+        Stretch::Run => (0, 0.0, None),
+    };
     let mut done = 0;
     while done < warm || sim.time < from {
         let dt = sim.stable_dt();
@@ -98,12 +112,20 @@ fn bench<const D: usize>(
     sim.timers = Timers::default();
     let start = sim.time;
     let t = Instant::now();
-    let (mut its, mut setups) = (0, 0);
-    for _ in 0..steps {
-        let dt = sim.stable_dt();
+    let (mut its, mut setups, mut steps) = (0, 0, 0);
+    let end = case.run.end_time;
+    while timed.map_or(true, |n| steps < n) {
+        let dt = match timed {
+            Some(_) => sim.stable_dt(),
+            None => match sim.dt_towards(end) {
+                Some(dt) => dt,
+                None => break,
+            },
+        };
         let solve = sim.step(&mut solver, dt).expect("a stable run").solve;
         its += solve.iterations;
         setups += solve.setups;
+        steps += 1;
     }
     let wall = t.elapsed().as_secs_f64();
     let owned = sim.particles.n_owned as u64;
@@ -171,7 +193,7 @@ fn sweep(petsc: &Petsc) {
     let mut rows = Vec::new();
     for (l0, steps) in sizes {
         let name = format!("sweep l0 = {l0}");
-        if let Some(r) = bench::<2>(petsc, &name, &dam_break(l0, 2), steps, 0.0) {
+        if let Some(r) = bench::<2>(petsc, &name, &dam_break(l0, 2), Stretch::Steps(steps, 0.0)) {
             rows.push(r);
         }
     }
@@ -309,8 +331,8 @@ fn main() {
     let options = std::env::var("MPS_BENCH_PETSC").ok();
     let Some(options) = options else {
         let mode = std::env::var("MPS_BENCH_SCALING").unwrap_or_default();
-        let wanted =
-            std::env::var("MPS_BENCH_CASES").unwrap_or_else(|_| "paper,2d,3d,sweep".into());
+        let wanted = std::env::var("MPS_BENCH_CASES")
+            .unwrap_or_else(|_| "paper,paper-run,2d,3d,sweep".into());
         // Each case in a process of its own: the options database is the process's, and the
         // defaults a 2D case sets (`-ksp_rtol 1e-8`) would otherwise stand in a 3D case for
         // its own (1e-9 with BoomerAMG), as they never do in `mps run`.
@@ -365,32 +387,36 @@ fn main() {
                 &petsc,
                 "paper",
                 &dam_break(0.012, 2),
-                steps * 5,
-                0.0,
+                Stretch::Steps(steps * 5, 0.0),
+            )),
+            // The goal's measure: the average over a whole run to t = 1 s, whose steps after
+            // the impact take more iterations than the stretch above.
+            "paper-run" => drop(bench::<2>(
+                &petsc,
+                "paper-run",
+                &dam_break(0.012, 2),
+                Stretch::Run,
             )),
             "2d" => drop(bench::<2>(
                 &petsc,
                 "2d-large",
                 &dam_break(0.0015, 2),
-                steps,
-                from,
+                Stretch::Steps(steps, from),
             )),
             "3d" => drop(bench::<3>(
                 &petsc,
                 "3d-large",
                 &dam_break(0.006, 3),
-                steps / 4,
-                0.0,
+                Stretch::Steps(steps / 4, 0.0),
             )),
             "spheric" => drop(bench::<3>(
                 &petsc,
                 "spheric-test2",
                 &spheric(),
-                steps / 4,
-                0.0,
+                Stretch::Steps(steps / 4, 0.0),
             )),
             "sweep" => sweep(&petsc),
-            other => panic!("unknown case {other}: paper, 2d, 3d, spheric or sweep"),
+            other => panic!("unknown case {other}: paper, paper-run, 2d, 3d, spheric or sweep"),
         }
     }
 }
