@@ -130,17 +130,23 @@ fn still_water_is_hydrostatic_in_nine_frames_in_ten_in_every_variant() {
     }
 }
 
+/// Still water at a fixed step of `dt` seconds (the Courant limit lifted), with the case's
+/// keys `sets` (`key=value`) as well.
+fn still_water_at_a_fixed_step(name: &str, dt: &str, sets: &[&str]) -> PathBuf {
+    let dt_max = format!("numerics.dt_max={dt}");
+    let mut args = vec!["--set", &dt_max, "--set", "numerics.courant=1"];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    run(name, HYDROSTATIC, &args)
+}
+
 #[test]
 fn still_water_does_not_depend_on_the_time_step() {
     // Fixed steps of 1e-4 s and 1e-3 s (the Courant limit lifted), the case's variant.
     let mut means = Vec::new();
     for dt in ["1e-4", "1e-3"] {
-        let dt_max = format!("numerics.dt_max={dt}");
-        let dir = run(
-            &format!("dt{dt}"),
-            HYDROSTATIC,
-            &["--set", &dt_max, "--set", "numerics.courant=1"],
-        );
+        let dir = still_water_at_a_fixed_step(&format!("dt{dt}"), dt, &[]);
         let (e, mean, _) = frames_and_probe(&format!("dt = {dt} s"), &dir);
         let median = quantile(&e, 0.5);
         assert!(median <= 0.03, "dt = {dt}: median frame {median}");
@@ -159,19 +165,10 @@ fn shifting_per_second_keeps_still_water_within_the_bound_at_a_long_step() {
     // With `shifting_time` the rearrangement is 1/τ_s per second at every step (here 300 per
     // second, at most 0.3 a step): none over in three runs, the worst 0.017–0.020
     // (cases/README.md).
-    let dir = run(
+    let dir = still_water_at_a_fixed_step(
         "shifting-time-dt1e-3",
-        HYDROSTATIC,
-        &[
-            "--set",
-            "numerics.dt_max=1e-3",
-            "--set",
-            "numerics.courant=1",
-            "--set",
-            "numerics.shifting=0.3",
-            "--set",
-            "numerics.shifting_time=3.33e-3",
-        ],
+        "1e-3",
+        &["numerics.shifting=0.3", "numerics.shifting_time=3.33e-3"],
     );
     let (e, mean, sd) = frames_and_probe("shifting_time, dt = 1e-3 s", &dir);
     let worst = quantile(&e, 1.0);
@@ -192,17 +189,11 @@ fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
     // have just left its radius: p = 0 inside the water, and the field jumps (worst frame 0.76,
     // the bottom probe ± 5.8%). `count-asymmetry` keeps a surrounded particle off the surface;
     // with τ_u = 3 ms its worst frame was 0.066 and the probe ± 1.7% (issue 12's note).
-    let dir = run(
+    let dir = still_water_at_a_fixed_step(
         "count-asymmetry-dt1e-3",
-        HYDROSTATIC,
+        "1e-3",
         &[
-            "--set",
-            "numerics.dt_max=1e-3",
-            "--set",
-            "numerics.courant=1",
-            "--set",
             "numerics.surface=count-asymmetry",
-            "--set",
             "numerics.ppe.divergence_time=3e-3",
         ],
     );
