@@ -2,9 +2,9 @@
 //!
 //!     cargo run --release --example measure -- OUT_DIR L0 [H]
 //!
-//! prints, per particle file: the time, the hydrostatic error (with the still water's depth
-//! H, m), the interior share at p ≤ 0, the median interior pressure and the mean
-//! nearest-neighbour distance / l0.
+//! prints, per particle file: the time, the hydrostatic error and the pressure's slope in
+//! units of ρ g (with the still water's depth H, m), the interior share at p ≤ 0, the median
+//! interior pressure and the mean nearest-neighbour distance / l0.
 
 use mps::output::{read_frame, Pvd};
 use mps::study::pressure::*;
@@ -36,16 +36,18 @@ fn run() -> Result<(), Error> {
     let h: Option<f64> = args.get(3).map(|s| s.parse()).transpose()?;
     let pvd = Pvd::read(&dir.join("particles.pvd"))?;
     let mut out = std::io::stdout().lock();
-    writeln!(out, "time\thydrostatic\tp<=0\tmedian_p\tnn/l0")?;
+    writeln!(out, "time\thydrostatic\tslope\tp<=0\tmedian_p\tnn/l0")?;
     let show = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
     for e in pvd.entries() {
         let f = read_frame(&dir.join(&e.file))?;
         let hy = h.and_then(|h| hydrostatic_error(&f, 1000.0, 9.81, h));
+        let slope = h.and_then(|h| hydrostatic_slope(&f, 1000.0, 9.81, h));
         writeln!(
             out,
-            "{:.3}\t{}\t{}\t{}\t{}",
+            "{:.3}\t{}\t{}\t{}\t{}\t{}",
             e.time,
             show(hy),
+            show(slope),
             show(nonpositive_share(&f)),
             show(median_interior_pressure(&f)),
             show(mean_nearest_neighbour(&f, l0))

@@ -30,12 +30,49 @@ fn interior(f: &Frame) -> impl Iterator<Item = usize> + '_ {
 /// ```
 pub fn hydrostatic_error(f: &Frame, rho: f64, g: f64, h: f64) -> Option<f64> {
     let (mut sum, mut n) = (0.0, 0usize);
-    for i in interior(f).filter(|&i| f.positions[i][1] < 0.5 * h) {
+    for i in lower_half(f, h) {
         let y = f.positions[i][1];
         sum += ((f.pressure[i] - rho * g * (h - y)) / (rho * g * h)).powi(2);
         n += 1;
     }
     (n > 0).then(|| (sum / n as f64).sqrt())
+}
+
+/// The interior fluid particles of the lower half (y < h/2) of still water of depth `h`.
+fn lower_half(f: &Frame, h: f64) -> impl Iterator<Item = usize> + '_ {
+    interior(f).filter(move |&i| f.positions[i][1] < 0.5 * h)
+}
+
+/// The slope of the pressure with depth over the particles of [`hydrostatic_error`], in units
+/// of ρ g: −(dp/dy)/(ρ g) of the least-squares line of p against y, 1 in a hydrostatic field.
+/// A level error of the whole field leaves it at 1; particles that rest on an arrangement
+/// which holds another slope (the sum form's gradient carries 2 p_i ⟨∇C⟩_i besides ∇p, see
+/// cases/README.md) move it. `None` with fewer than two heights.
+///
+/// ```
+/// use mps::output::Frame;
+/// use mps::study::pressure::hydrostatic_slope;
+/// let (rho, g, h) = (1000.0, 9.81, 1.0);
+/// let mut f = Frame::default();
+/// for (k, y) in [0.1, 0.2, 0.3].into_iter().enumerate() {
+///     f.positions.push([0.0, y, 0.0]);
+///     // 5% steeper than hydrostatic, and 100 Pa high.
+///     f.pressure.push(1.05 * rho * g * (h - y) + 100.0);
+///     f.particle_type.push(0);
+///     f.free_surface.push(0);
+///     f.id.push(k as i64);
+/// }
+/// assert!((hydrostatic_slope(&f, rho, g, h).unwrap() - 1.05).abs() < 1e-12);
+/// ```
+pub fn hydrostatic_slope(f: &Frame, rho: f64, g: f64, h: f64) -> Option<f64> {
+    let (mut n, mut sy, mut sp, mut syy, mut syp) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for i in lower_half(f, h) {
+        let (y, p) = (f.positions[i][1], f.pressure[i]);
+        (n, sy, sp) = (n + 1.0, sy + y, sp + p);
+        (syy, syp) = (syy + y * y, syp + y * p);
+    }
+    let var = syy - sy * sy / n;
+    (n >= 2.0 && var > 0.0).then(|| -(syp - sy * sp / n) / var / (rho * g))
 }
 
 /// The share of the interior fluid particles with p ≤ 0 (0 to 1), `None` when there are none.
