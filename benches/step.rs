@@ -16,8 +16,8 @@
 //! `MPS_BENCH_CASES=spheric` runs SPHERIC test 2 (the MARIN dam break on a box, a case built
 //! from parts) at its own spacing; it is not among the defaults.
 //!
-//! Environment: `MPS_BENCH_CASES=paper,paper-run,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS` the steps
-//! per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
+//! Environment: `MPS_BENCH_CASES=paper,paper-run,2d,3d,sweep` picks cases, `MPS_BENCH_STEPS`
+//! the steps per case, `MPS_BENCH_SCALING=no|only` skips the scaling runs or runs only them,
 //! `MPS_BENCH_RANKS=1,2` their rank counts, `MPS_BENCH_REPEAT` how often each scaling pair is
 //! run in turn, `MPS_BENCH_SOLVERS` their solvers (options separated by `;`), `MPS_BENCH_AXIS`
 //! (0, 1 or 2) the axis of their slabs instead of the cost model's, `MPS_BENCH_PETSC` runs one
@@ -114,14 +114,10 @@ fn bench<const D: usize>(
     let t = Instant::now();
     let (mut its, mut setups, mut steps) = (0, 0, 0);
     let end = case.run.end_time;
-    while timed.map_or(true, |n| steps < n) {
-        let dt = match timed {
-            Some(_) => sim.stable_dt(),
-            None => match sim.dt_towards(end) {
-                Some(dt) => dt,
-                None => break,
-            },
-        };
+    while let Some(dt) = match timed {
+        Some(n) => (steps < n).then(|| sim.stable_dt()),
+        None => sim.dt_towards(end),
+    } {
         let solve = sim.step(&mut solver, dt).expect("a stable run").solve;
         its += solve.iterations;
         setups += solve.setups;

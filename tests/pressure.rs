@@ -79,6 +79,11 @@ fn frames_and_probe(label: &str, dir: &Path) -> (Vec<f64>, f64, f64) {
     (e, mean, sd)
 }
 
+/// ρ g (h − y) at the bottom probe's particle (y = l0/2), Pa.
+fn bottom_head() -> f64 {
+    1000.0 * 9.81 * (DEPTH - 0.5 * L0)
+}
+
 /// Still water in one variant: the per-frame errors and the bottom probe's standard deviation
 /// over its mean, both reported.
 fn still_water(weight: &str, reduction: bool) -> (Vec<f64>, f64) {
@@ -89,8 +94,7 @@ fn still_water(weight: &str, reduction: bool) -> (Vec<f64>, f64) {
     }
     let dir = run(&name, HYDROSTATIC, &args);
     let (e, mean, sd) = frames_and_probe(&name, &dir);
-    // ρ g (h − y) at the probe's particle (y = l0/2).
-    let expected = 1000.0 * 9.81 * (DEPTH - 0.5 * L0);
+    let expected = bottom_head();
     // 5%: where MPS puts the free surface is uncertain by half a spacing (l0/2h = 2.5%), and
     // the scatter above.
     assert!(
@@ -174,9 +178,8 @@ fn shifting_per_second_keeps_still_water_within_the_bound_at_a_long_step() {
     let worst = quantile(&e, 1.0);
     assert!(worst <= 0.03, "worst frame {worst}");
     assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
-    // ρ g (h − y) at the probe's particle (y = l0/2), within the uncertainty of where MPS puts
-    // the surface (l0/2h = 2.5%).
-    let expected = 1000.0 * 9.81 * (DEPTH - 0.5 * L0);
+    // Within the uncertainty of where MPS puts the surface (l0/2h = 2.5%).
+    let expected = bottom_head();
     assert!(
         (mean / expected - 1.0).abs() <= 0.025,
         "bottom probe {mean} against {expected}"

@@ -122,12 +122,13 @@ pub fn coefficient(a: f64, tau: Option<f64>, dt: f64) -> f64 {
 }
 
 /// Particle shifting by Fick's law (Lind et al. 2012, J. Comput. Phys. 231:1499):
-/// δr_i = −A l0² ⟨∇C⟩_i, A of the step ([`coefficient`]), ⟨∇C⟩_i = (d/n0) Σ_j (r_j − r_i) w_ij/|r_j − r_i|² at r*, over every
-/// kind of neighbour, for the fluid particles off the free surface with no free-surface
-/// neighbour (a surface particle would be pushed out of the fluid), each at most 0.1 l0. The
-/// velocity is left as it is: the shift is a rearrangement, not a flow. Moves the owned
-/// particles of `s`, from the positions of every particle given (corrected, the halo's
-/// refreshed) and their free-surface flags `surface`; `weights` as in [`correct`].
+/// δr_i = −A l0² ⟨∇C⟩_i, A of the step ([`coefficient`]),
+/// ⟨∇C⟩_i = (d/n0) Σ_j (r_j − r_i) w_ij/|r_j − r_i|² at r*, over every kind of neighbour,
+/// for the fluid particles off the free surface with no free-surface neighbour (a surface
+/// particle would be pushed out of the fluid), each at most 0.1 l0. The velocity is left as
+/// it is: the shift is a rearrangement, not a flow. Moves the owned particles of `s`, from
+/// the positions of every particle given (corrected, the halo's refreshed) and their
+/// free-surface flags `surface`; `weights` as in [`correct`].
 pub fn shift<const D: usize>(
     p: &Particles<D>,
     neighbours: &NeighbourList,
