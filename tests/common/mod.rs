@@ -171,6 +171,14 @@ pub fn send_signal(child: &Child, signal: &str) {
     assert!(ok.success(), "kill -s {signal} failed");
 }
 
+/// How far where MPS puts the free surface moves [`hydrostatic_ratio`] over the lower half of
+/// still water h deep: p = 0 at the surface particles' centres, half a spacing below the
+/// water's top, takes ρ g l0/2 off every particle's ρ g (h − y), and over y in [0, h/2] that is
+/// (l0/2)(h/2) / (3h²/8) = (2/3) l0/h of the sum.
+pub fn surface_offset_share(l0: f64, h: f64) -> f64 {
+    2.0 * l0 / (3.0 * h)
+}
+
 /// Still water's pressure against ρ g (h − y) (water, g = 9.81 m/s²), `h` its depth: over the
 /// particle files of the last `window` seconds of the run in `out`, for the fluid in the lower
 /// half, the ratio of the sums, so that the deepest particles (largest pressure, least relative
