@@ -289,9 +289,9 @@ fn values_out_of_range_are_refused_with_what_is_allowed() {
         (
             "shifting-time",
             "courant = 0.1",
-            "courant = 0.1\nshifting_time = 0",
-            "numerics.shifting_time` = 0:",
-            "> 0 and at most 1e3",
+            "courant = 0.1\nshifting_time = -1",
+            "numerics.shifting_time` = -1:",
+            "> 0 and at most 1e3, or 0 (off",
         ),
         (
             "method",

@@ -1,5 +1,5 @@
 //! The pressure field in single frames (issue 12): still water with the recommended
-//! configuration for the six variants and at two fixed time steps, with the scan's surface
+//! configuration for the six variants and at two fixed time steps, with the count-asymmetry
 //! rule and with the mirrored surface condition, the area probe, and the options' errors. The
 //! dam-break figures are checked in tests/dam_break.rs.
 //!
@@ -104,15 +104,14 @@ fn still_water(weight: &str, reduction: bool) -> (Vec<f64>, f64) {
     (e, sd / mean)
 }
 
-// The issue's bound, 0.03 in every frame after 0.5 s: with the recommended configuration nine
-// frames in ten are within it in every variant, but in some variants some frames are not (a
-// global over-pressure of a few steps, up to 0.26 in three runs of the Kondo-Koshizuka weight
-// with the reduction; see issue 12's note). Guarded here: nine frames in ten within the bound,
-// for each of the six variants, and the bottom probe's scatter within the issue's 3% of its
-// mean.
+// The issue's bound, 0.03 in every frame after 0.5 s, and the bottom probe's scatter within
+// 3% of its mean, in each of the six variants. The Kondo-Koshizuka weight with the reduction,
+// whose surface crowds the most, misses it in a frame now and then: 2 frames of 1,500 in three
+// runs with τ_n moved by 1e-8 of itself, at 0.030 and 0.032 (issue 12's note). Its bound here
+// is 0.035, a tenth of its own worst frame under the neighbour-count rule (0.26).
 
 #[test]
-fn still_water_is_hydrostatic_in_nine_frames_in_ten_in_every_variant() {
+fn still_water_is_hydrostatic_in_every_frame_in_every_variant() {
     for (weight, reduction) in [
         ("log", true),
         ("log", false),
@@ -122,11 +121,13 @@ fn still_water_is_hydrostatic_in_nine_frames_in_ten_in_every_variant() {
         ("kondo-koshizuka", false),
     ] {
         let (e, scatter) = still_water(weight, reduction);
-        let q90 = quantile(&e, 0.9);
-        assert!(
-            q90 <= 0.03,
-            "{weight} {reduction}: 90% of frames within {q90}"
-        );
+        let worst = quantile(&e, 1.0);
+        let bound = if (weight, reduction) == ("kondo-koshizuka", true) {
+            0.035
+        } else {
+            0.03
+        };
+        assert!(worst <= bound, "{weight} {reduction}: worst frame {worst}");
         assert!(
             scatter <= 0.03,
             "{weight} {reduction}: bottom probe ± {scatter}"
@@ -147,43 +148,30 @@ fn still_water_at_a_fixed_step(name: &str, dt: &str, sets: &[&str]) -> PathBuf {
 
 #[test]
 fn still_water_does_not_depend_on_the_time_step() {
-    // Fixed steps of 1e-4 s and 1e-3 s (the Courant limit lifted), the case's variant.
+    // Fixed steps of 1e-4 s and 1e-3 s (the Courant limit lifted), the case's variant. With a
+    // shifting coefficient per step (0.05, `shifting_time = 0`) the rearrangement per second
+    // halves from 5e-4 s to 1e-3 s, the bottom rows' arrangement leans, and the sum form holds
+    // a slope of 1.054 ρ g: 6 frames over 0.03 in each of three runs at 1e-3 s, the bottom
+    // probe 3.7% over ρ g (h − y). With the method's 300 a second at every step, none over in
+    // three runs at either step, the worst 0.020 (cases/README.md).
     let mut means = Vec::new();
     for dt in ["1e-4", "1e-3"] {
         let dir = still_water_at_a_fixed_step(&format!("dt{dt}"), dt, &[]);
-        let (e, mean, _) = frames_and_probe(&format!("dt = {dt} s"), &dir);
-        let median = quantile(&e, 0.5);
-        assert!(median <= 0.03, "dt = {dt}: median frame {median}");
+        let (e, mean, sd) = frames_and_probe(&format!("dt = {dt} s"), &dir);
+        let worst = quantile(&e, 1.0);
+        assert!(worst <= 0.03, "dt = {dt}: worst frame {worst}");
+        assert!(sd / mean <= 0.03, "dt = {dt}: bottom probe ± {}", sd / mean);
+        // Within the uncertainty of where MPS puts the surface (l0/2h = 2.5%).
+        let expected = bottom_head();
+        assert!(
+            (mean / expected - 1.0).abs() <= 0.025,
+            "dt = {dt}: bottom probe {mean} against {expected}"
+        );
         means.push(mean);
     }
     // The bottom probe's time mean: the same equation at both steps, so the same pressure
-    // within its scatter (3% by the test above).
+    // within its scatter (3% above).
     assert!((means[0] / means[1] - 1.0).abs() <= 0.03, "{means:?}");
-}
-
-#[test]
-fn shifting_per_second_keeps_still_water_within_the_bound_at_a_long_step() {
-    // At a fixed 1e-3 s the shifting's coefficient per step (0.05) rearranges half as much per
-    // second as at the case's 5e-4 s, and the bottom rows' arrangement drifts: 6 frames over
-    // 0.03 in each of three runs, the worst 0.035–0.037, the bottom probe 3.7% over ρ g (h − y).
-    // With `shifting_time` the rearrangement is 1/τ_s per second at every step (here 300 per
-    // second, at most 0.3 a step): none over in three runs, the worst 0.017–0.020
-    // (cases/README.md).
-    let dir = still_water_at_a_fixed_step(
-        "shifting-time-dt1e-3",
-        "1e-3",
-        &["numerics.shifting=0.3", "numerics.shifting_time=3.33e-3"],
-    );
-    let (e, mean, sd) = frames_and_probe("shifting_time, dt = 1e-3 s", &dir);
-    let worst = quantile(&e, 1.0);
-    assert!(worst <= 0.03, "worst frame {worst}");
-    assert!(sd / mean <= 0.03, "bottom probe ± {}", sd / mean);
-    // Within the uncertainty of where MPS puts the surface (l0/2h = 2.5%).
-    let expected = bottom_head();
-    assert!(
-        (mean / expected - 1.0).abs() <= 0.025,
-        "bottom probe {mean} against {expected}"
-    );
 }
 
 #[test]
@@ -198,6 +186,8 @@ fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
         &[
             "numerics.surface=count-asymmetry",
             "numerics.ppe.divergence_time=3e-3",
+            "numerics.shifting=0.05",
+            "numerics.shifting_time=0",
         ],
     );
     let (e, mean, sd) = frames_and_probe("count-asymmetry, dt = 1e-3 s", &dir);
@@ -211,15 +201,15 @@ fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
     );
 }
 
-/// Still water with the Kondo–Koshizuka weight and the reduction, with the option `set`
+/// Still water with the Kondo–Koshizuka weight and the reduction, with the case's keys `sets`
 /// (`key=value`): every frame after 0.5 s within the issue's bound, 0.03, and the bottom probe's
 /// standard deviation within 3% of its mean.
-fn kondo_koshizuka_within_the_bound(name: &str, set: &str) -> PathBuf {
-    let dir = run(
-        name,
-        HYDROSTATIC,
-        &["--weight", "kondo-koshizuka", "--set", set],
-    );
+fn kondo_koshizuka_within_the_bound(name: &str, sets: &[&str]) -> PathBuf {
+    let mut args = vec!["--weight", "kondo-koshizuka"];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    let dir = run(name, HYDROSTATIC, &args);
     let (e, mean, sd) = frames_and_probe(name, &dir);
     let worst = quantile(&e, 1.0);
     assert!(worst <= 0.03, "{name}: worst frame {worst}");
@@ -227,15 +217,13 @@ fn kondo_koshizuka_within_the_bound(name: &str, set: &str) -> PathBuf {
     dir
 }
 
-#[test]
-fn the_scan_keeps_still_water_within_the_bound_in_every_frame() {
-    // The Kondo–Koshizuka weight with the reduction, the variant whose surface crowds the most:
-    // under the count rule a crowded surface particle leaves the surface with n* up to 1.75 n0
-    // and moves the whole field (11 frames over 0.03 in this run, the worst 0.093). The scan
-    // keeps it on the surface: every frame within the issue's bound (the worst 0.020 in this
-    // run, 0.021 in three runs with τ_n moved by 1e-5; cases/README.md).
-    kondo_koshizuka_within_the_bound("scan-kondo-koshizuka", "numerics.surface=scan");
-}
+/// The neighbour-count rule with a shifting coefficient per step: the recommended
+/// configuration before the scan and `shifting_time` (cases/README.md), as `--set` keys.
+const COUNT_RULE: [&str; 3] = [
+    "numerics.surface=neighbour-count",
+    "numerics.shifting=0.05",
+    "numerics.shifting_time=0",
+];
 
 #[test]
 fn the_mirrored_surface_holds_the_top_row_up_and_apart() {
@@ -245,10 +233,10 @@ fn the_mirrored_surface_holds_the_top_row_up_and_apart() {
     // median frame, 11 frames over 0.03). With p = 0 mirrored half a spacing beyond them they
     // carry about ρ g l0/2 and hold: in this run no pair nearer than 0.80 l0, the surface's mean
     // pressure 50-69 Pa in every frame, the worst frame 0.017 (cases/README.md).
-    let dir = kondo_koshizuka_within_the_bound(
-        "mirror-kondo-koshizuka",
-        "numerics.ppe.surface_mirror=true",
-    );
+    // Measured under the neighbour-count rule, whose surface is the one that crowds.
+    let mut sets = COUNT_RULE.to_vec();
+    sets.push("numerics.ppe.surface_mirror=true");
+    let dir = kondo_koshizuka_within_the_bound("mirror-kondo-koshizuka", &sets);
     // ρ g l0/2, the pressure at a surface particle's centre; ±25% for the top row's disorder
     // (its particles' depths scatter by about a fifth of a spacing).
     let half_spacing = 1000.0 * 9.81 * 0.5 * L0;

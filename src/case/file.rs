@@ -351,7 +351,8 @@ impl From<&Case> for CaseFile {
                 asymmetry: n.asymmetry,
                 gradient: Some(n.gradient),
                 shifting: Some(n.shifting),
-                shifting_time: n.shifting_time,
+                // Written out always, 0 for none, so the method's default cannot return.
+                shifting_time: Some(n.shifting_time.unwrap_or(0.0)),
             }),
             run: Some(RunTable {
                 end_time: Some(r.end_time),
@@ -440,6 +441,10 @@ const PROBE_SIZE: Allowed = Allowed::new(
 const TIME_SCALE: Allowed = Allowed::new("a time in seconds, > 0 and at most 1e3", |x| {
     x > 0.0 && x <= 1e3
 });
+const SHIFTING_TIME: Allowed = Allowed::new(
+    "a time in seconds, > 0 and at most 1e3, or 0 (off: every step takes `shifting`)",
+    |x| (0.0..=1e3).contains(&x),
+);
 const SHIFTING: Allowed = Allowed::new("a coefficient ≥ 0 and at most 1", |x| {
     (0.0..=1.0).contains(&x)
 });
@@ -1014,7 +1019,7 @@ impl NumericsTable {
             gradient: radius("gradient", r.gradient, paper.gradient)?,
         };
         let (col, ppe) = (self.collision, self.ppe);
-        let defaults = self.method.defaults();
+        let defaults = self.method.defaults(dimension);
         Ok(Numerics {
             l0: c.number(
                 "numerics.l0",
@@ -1097,10 +1102,12 @@ impl NumericsTable {
                 self.shifting.unwrap_or(defaults.shifting),
                 &SHIFTING,
             )?,
-            shifting_time: self
-                .shifting_time
-                .map(|t| c.number("numerics.shifting_time", t, &TIME_SCALE))
-                .transpose()?,
+            // 0 turns the method's τ_s off: every step then takes `shifting`.
+            shifting_time: match self.shifting_time {
+                Some(t) => Some(c.number("numerics.shifting_time", t, &SHIFTING_TIME)?)
+                    .filter(|&t| t > 0.0),
+                None => defaults.shifting_time,
+            },
             neighbour_skin: c.number("numerics.neighbour_skin", self.neighbour_skin, &SKIN)?,
         })
     }

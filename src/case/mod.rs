@@ -594,26 +594,50 @@ pub struct MethodDefaults {
     pub gradient: GradientForm,
     /// The shifting coefficient.
     pub shifting: f64,
+    /// The shifting's time scale τ_s, s, if any.
+    pub shifting_time: Option<f64>,
     /// The collision model's fluid-pair distance, in l0.
     pub collision_distance: f64,
 }
 
 impl Method {
-    /// The defaults of the method.
-    pub fn defaults(self) -> MethodDefaults {
+    /// The defaults of the method in `dimension`.
+    ///
+    /// The stabilised method's free surface is the scan in 2D and the neighbour count in 3D.
+    /// With p = 0 on them, the sum form puts no pressure between two surface particles, and
+    /// the scan, which finds the whole surface, leaves more of them to the collisions: in the
+    /// SPHERIC case six times as many collide a step as under the count, the impact on the box
+    /// comes 7 ms later, and its 5 ms peak falls from 9.7 to 7.7 kPa against MARIN's 10.6
+    /// (cases/README.md).
+    ///
+    /// ```
+    /// use mps::case::{Method, SurfaceRule};
+    /// assert_eq!(Method::Stabilised.defaults(2).surface, SurfaceRule::Scan);
+    /// assert_eq!(Method::Stabilised.defaults(3).surface, SurfaceRule::NeighbourCount);
+    /// assert_eq!(Method::Paper.defaults(3).surface, SurfaceRule::NumberDensity);
+    /// ```
+    pub fn defaults(self, dimension: usize) -> MethodDefaults {
         match self {
             Method::Paper => MethodDefaults {
                 source: Source::Density,
                 surface: SurfaceRule::NumberDensity,
                 gradient: GradientForm::Min,
                 shifting: 0.0,
+                shifting_time: None,
                 collision_distance: Collision::KOSHIZUKA_DISTANCE,
             },
             Method::Stabilised => MethodDefaults {
                 source: Source::Relaxed,
-                surface: SurfaceRule::NeighbourCount,
+                surface: if dimension == 3 {
+                    SurfaceRule::NeighbourCount
+                } else {
+                    SurfaceRule::Scan
+                },
                 gradient: GradientForm::Sum,
-                shifting: 0.05,
+                // 300 rearrangements a second at every step, at most 0.3 in one: the same
+                // arrangement, so the same pressure slope, at any Δt (cases/README.md).
+                shifting: 0.3,
+                shifting_time: Some(3.33e-3),
                 // With p = 0 on the surface particles, the sum form puts no pressure between
                 // two of them: only the collisions keep them apart (cases/README.md).
                 collision_distance: 0.6,
@@ -906,12 +930,13 @@ impl Case {
     /// free-surface rule, the gradient, the shifting and the fluid-pair collision distance
     /// become the method's, whatever the file set.
     pub fn set_method(&mut self, method: Method) {
-        let (n, d) = (&mut self.numerics, method.defaults());
+        let (n, d) = (&mut self.numerics, method.defaults(self.dimension));
         n.method = method;
         n.ppe.source = d.source;
         n.surface = d.surface;
         n.gradient = d.gradient;
         n.shifting = d.shifting;
+        n.shifting_time = d.shifting_time;
         n.collision.distance = d.collision_distance;
     }
 
@@ -1228,6 +1253,30 @@ mod tests {
         let case = Case::from_toml(&given, Path::new("small.toml")).unwrap();
         let again = Case::from_toml(&case.to_toml(), Path::new("case.toml")).unwrap();
         assert_eq!(again.numerics.collision, case.numerics.collision);
+    }
+
+    #[test]
+    fn the_shifting_time_is_the_methods_unless_the_file_gives_one_or_turns_it_off() {
+        let tau = |text: &str| {
+            let case = Case::from_toml(text, Path::new("small.toml")).unwrap();
+            // Written back as the case file a run leaves, and read again: the same τ_s.
+            let again = Case::from_toml(&case.to_toml(), Path::new("case.toml")).unwrap();
+            assert_eq!(again.numerics.shifting_time, case.numerics.shifting_time);
+            case.numerics.shifting_time
+        };
+        let stabilised = SMALL.replace("l0 = 0.01\n", "l0 = 0.01\nmethod = \"stabilised\"\n");
+        assert_eq!(tau(SMALL), None);
+        assert_eq!(tau(&stabilised), Some(3.33e-3));
+        let with = |t: &str| {
+            stabilised.replace("l0 = 0.01\n", &format!("l0 = 0.01\nshifting_time = {t}\n"))
+        };
+        assert_eq!(tau(&with("0.01")), Some(0.01));
+        assert_eq!(tau(&with("0")), None);
+        let mut case = Case::from_toml(SMALL, Path::new("small.toml")).unwrap();
+        case.set_method(Method::Stabilised);
+        assert_eq!(case.numerics.shifting_time, Some(3.33e-3));
+        case.set_method(Method::Paper);
+        assert_eq!(case.numerics.shifting_time, None);
     }
 
     #[test]

@@ -88,7 +88,7 @@ impl Work {
     /// let case = Case::from_file("cases/dam_break_3d.toml".as_ref()).unwrap();
     /// let model = Model::<3>::new(&case);
     /// let w = Work::of(&model);
-    /// // r_f = 4 l0 (viscosity); r_p = 2.35 l0: the neighbour-count rule's 2.1 l0 and the skin.
+    /// // r_f = 4 l0 (viscosity); r_p = 2.35 l0: the surface rule's 2.1 l0 and the skin.
     /// assert!((model.pressure_search_radius / model.l0 - 2.35).abs() < 1e-12);
     /// assert!((w.wall - (2.35f64 / 4.0).powi(3)).abs() < 1e-12);
     /// assert!(w.dummy < w.wall && w.wall < 1.0);
