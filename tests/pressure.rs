@@ -139,12 +139,21 @@ fn still_water_is_hydrostatic_in_every_frame_in_every_variant() {
 /// keys `sets` (`key=value`) as well.
 fn still_water_at_a_fixed_step(name: &str, dt: &str, sets: &[&str]) -> PathBuf {
     let dt_max = format!("numerics.dt_max={dt}");
-    let mut args = vec!["--set", &dt_max, "--set", "numerics.courant=1"];
+    let args = with_sets(vec!["--set", &dt_max, "--set", "numerics.courant=1"], sets);
+    run(name, HYDROSTATIC, &args)
+}
+
+/// `args` followed by `--set KEY=VALUE` for each of `sets`.
+fn with_sets<'a>(mut args: Vec<&'a str>, sets: &[&'a str]) -> Vec<&'a str> {
     for set in sets {
         args.extend(["--set", set]);
     }
-    run(name, HYDROSTATIC, &args)
+    args
 }
+
+/// A shifting coefficient per step, 0.05, the recommended configuration's shifting before
+/// `shifting_time` (cases/README.md), as `--set` keys.
+const SHIFTING_PER_STEP: [&str; 2] = ["numerics.shifting=0.05", "numerics.shifting_time=0"];
 
 #[test]
 fn still_water_does_not_depend_on_the_time_step() {
@@ -184,11 +193,13 @@ fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
         "count-asymmetry-dt1e-3",
         "1e-3",
         &[
-            "numerics.surface=count-asymmetry",
-            "numerics.ppe.divergence_time=3e-3",
-            "numerics.shifting=0.05",
-            "numerics.shifting_time=0",
-        ],
+            &[
+                "numerics.surface=count-asymmetry",
+                "numerics.ppe.divergence_time=3e-3",
+            ],
+            &SHIFTING_PER_STEP[..],
+        ]
+        .concat(),
     );
     let (e, mean, sd) = frames_and_probe("count-asymmetry, dt = 1e-3 s", &dir);
     // The bound on the probe; the worst frame within 0.1 (a level jump of a tenth of
@@ -205,10 +216,7 @@ fn the_asymmetry_test_keeps_still_water_hydrostatic_at_a_long_step() {
 /// (`key=value`): every frame after 0.5 s within the bound, 0.03, and the bottom probe's
 /// standard deviation within 3% of its mean.
 fn kondo_koshizuka_within_the_bound(name: &str, sets: &[&str]) -> PathBuf {
-    let mut args = vec!["--weight", "kondo-koshizuka"];
-    for set in sets {
-        args.extend(["--set", set]);
-    }
+    let args = with_sets(vec!["--weight", "kondo-koshizuka"], sets);
     let dir = run(name, HYDROSTATIC, &args);
     let (e, mean, sd) = frames_and_probe(name, &dir);
     let worst = quantile(&e, 1.0);
@@ -216,14 +224,6 @@ fn kondo_koshizuka_within_the_bound(name: &str, sets: &[&str]) -> PathBuf {
     assert!(sd / mean <= 0.03, "{name}: bottom probe ± {}", sd / mean);
     dir
 }
-
-/// The neighbour-count rule with a shifting coefficient per step: the recommended
-/// configuration before the scan and `shifting_time` (cases/README.md), as `--set` keys.
-const COUNT_RULE: [&str; 3] = [
-    "numerics.surface=neighbour-count",
-    "numerics.shifting=0.05",
-    "numerics.shifting_time=0",
-];
 
 #[test]
 fn the_mirrored_surface_holds_the_top_row_up_and_apart() {
@@ -233,9 +233,16 @@ fn the_mirrored_surface_holds_the_top_row_up_and_apart() {
     // median frame, 11 frames over 0.03). With p = 0 mirrored half a spacing beyond them they
     // carry about ρ g l0/2 and hold: in this run no pair nearer than 0.80 l0, the surface's mean
     // pressure 50-69 Pa in every frame, the worst frame 0.017 (cases/README.md).
-    // Measured under the neighbour-count rule, whose surface is the one that crowds.
-    let mut sets = COUNT_RULE.to_vec();
-    sets.push("numerics.ppe.surface_mirror=true");
+    // Measured under the neighbour-count rule, whose surface is the one that crowds, with a
+    // shifting coefficient per step.
+    let sets = [
+        &[
+            "numerics.surface=neighbour-count",
+            "numerics.ppe.surface_mirror=true",
+        ],
+        &SHIFTING_PER_STEP[..],
+    ]
+    .concat();
     let dir = kondo_koshizuka_within_the_bound("mirror-kondo-koshizuka", &sets);
     // ρ g l0/2, the pressure at a surface particle's centre; ±25% for the top row's disorder
     // (its particles' depths scatter by about a fifth of a spacing).
