@@ -58,7 +58,6 @@ use mpi::datatype::{Partition, PartitionMut};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use mpi::traits::*;
 
-use crate::model::order::{self, permuted};
 use crate::model::particles::{Kind, Particles, VecD};
 use crate::model::Model;
 use crate::step::exchange::Exchange;
@@ -286,8 +285,7 @@ impl Decomposition {
     }
 
     /// Moves every owned particle to the owner of its coordinate; the owned particles end in
-    /// the order of the space-filling curve over cells as wide as the halo
-    /// ([`order::curve_order`]), which depends on the positions and ids alone.
+    /// the order of their ids.
     fn migrate<const D: usize>(
         &mut self,
         p: &mut Particles<D>,
@@ -319,19 +317,14 @@ impl Decomposition {
             ]);
         }
         let (got, _) = self.all_to_all(&buf, &counts);
-        let records: Vec<&[f64]> = got.chunks_exact(width).collect();
-        let positions: Vec<VecD<D>> = records
-            .iter()
-            .map(|r| VecD::<D>::from_column_slice(&r[..D]))
-            .collect();
-        let ids: Vec<u32> = records.iter().map(|r| r[2 * D + 1] as u32).collect();
+        let mut records: Vec<&[f64]> = got.chunks_exact(width).collect();
+        records.sort_by(|a, b| a[2 * D + 1].total_cmp(&b[2 * D + 1]));
         let m = records.len();
         let mut q = Particles::<D>::new();
         q.position.reserve(m);
         number_density.clear();
         free_surface.clear();
-        for k in order::curve_order(&positions, &ids, self.halo_width) {
-            let r = records[k];
+        for r in records {
             q.position.push(VecD::<D>::from_column_slice(&r[..D]));
             q.velocity.push(VecD::<D>::from_column_slice(&r[D..2 * D]));
             q.pressure.push(r[2 * D]);
@@ -568,20 +561,9 @@ impl<const D: usize> Exchange<D> for Decomposition {
             .collect();
         number_density.resize(particles.n_owned, 0.0);
         free_surface.resize(particles.n_owned, false);
-        // Kept in the curve's order, as a migration leaves them: a resumed run then takes up
-        // the order that the run it continues had.
-        let kept: Vec<usize> = (0..particles.n_owned).filter(|&i| mine[i]).collect();
-        let (p, ids) = (
-            permuted(&particles.position, &kept),
-            permuted(&particles.id, &kept),
-        );
-        let o: Vec<usize> = order::curve_order(&p, &ids, self.halo_width)
-            .into_iter()
-            .map(|k| kept[k])
-            .collect();
-        *number_density = permuted(number_density, &o);
-        *free_surface = permuted(free_surface, &o);
-        particles.select(&o);
+        *number_density = keep(number_density, &mine);
+        *free_surface = keep(free_surface, &mine);
+        particles.retain(|i| mine[i]);
         self.build_halo(particles);
         self.seconds += t.elapsed().as_secs_f64();
     }
@@ -635,6 +617,15 @@ fn extent(xs: impl Iterator<Item = f64>) -> (f64, f64) {
     xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
         (lo.min(x), hi.max(x))
     })
+}
+
+/// The entries of `v` where `mine` holds.
+fn keep<T: Copy>(v: &[T], mine: &[bool]) -> Vec<T> {
+    v.iter()
+        .zip(mine)
+        .filter(|(_, &m)| m)
+        .map(|(&x, _)| x)
+        .collect()
 }
 
 /// Every rank's `values`, concatenated in rank order, on rank 0 (empty elsewhere).

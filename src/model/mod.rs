@@ -5,7 +5,6 @@ pub mod footprint;
 pub mod geometry;
 pub mod neighbours;
 pub mod operators;
-pub mod order;
 pub mod particles;
 pub mod shape;
 pub mod weight;

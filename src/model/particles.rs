@@ -106,20 +106,12 @@ impl<const D: usize> Particles<D> {
     /// is rebuilt from the owners).
     pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
         let idx: Vec<usize> = (0..self.n_owned).filter(|&i| keep(i)).collect();
-        self.select(&idx);
-    }
-
-    /// Keeps the owned particles `order[0]`, `order[1]`, ..., in that order (a permutation of
-    /// the owned indices reorders them), dropping the halo.
-    pub fn select(&mut self, order: &[usize]) {
-        use crate::model::order::permuted;
-        debug_assert!(order.iter().all(|&i| i < self.n_owned));
-        self.position = permuted(&self.position, order);
-        self.velocity = permuted(&self.velocity, order);
-        self.pressure = permuted(&self.pressure, order);
-        self.kind = permuted(&self.kind, order);
-        self.id = permuted(&self.id, order);
-        self.n_owned = order.len();
+        self.position = idx.iter().map(|&i| self.position[i]).collect();
+        self.velocity = idx.iter().map(|&i| self.velocity[i]).collect();
+        self.pressure = idx.iter().map(|&i| self.pressure[i]).collect();
+        self.kind = idx.iter().map(|&i| self.kind[i]).collect();
+        self.id = idx.iter().map(|&i| self.id[i]).collect();
+        self.n_owned = idx.len();
     }
 
     /// Drops the halo, keeping the owned particles.

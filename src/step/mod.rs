@@ -22,7 +22,6 @@ use crate::case::{Case, GradientForm, Source};
 use crate::model::geometry;
 use crate::model::neighbours::{Grid, NeighbourError, NeighbourList, PairValues};
 use crate::model::operators::{pair_weights, Kernel};
-use crate::model::order;
 use crate::model::particles::{Kind, Particles, VecD};
 use crate::model::Model;
 use crate::step::bounds::{Bounds, Whereabouts};
@@ -611,10 +610,6 @@ impl<const D: usize> Simulation<D> {
             &mut self.free_surface,
             migrate,
         );
-        if migrate && x.ranks() == 1 {
-            self.restore_order();
-        }
-        let x = &mut *self.exchange;
         let n_fluid = x.sum(self.particles.count(Kind::Fluid) as u64) as usize;
         let collisions = x.sum(s.collisions as u64) as usize;
         Ok(StepReport {
@@ -627,25 +622,6 @@ impl<const D: usize> Simulation<D> {
             guarded: s.guarded,
             spilled,
         })
-    }
-
-    /// Puts the particles back in the order of the space-filling curve ([`order`]) once their
-    /// memory order has drifted from it: on one process nothing migrates, so the order the run
-    /// started in drifts as the flow mixes the particles, and the operators' reads of their
-    /// neighbours spread over the arrays (docs/performance.md has what that costs). Only where
-    /// the solver starts afresh, for a kept preconditioner's rows are the particles in their
-    /// order. Under MPI every migration orders them so.
-    fn restore_order(&mut self) {
-        let cell = self.model.search_radius;
-        let p = &mut self.particles;
-        let owned = ..p.n_owned;
-        if !order::drifted(&p.position[owned], cell) {
-            return;
-        }
-        let o = order::curve_order(&p.position[owned], &p.id[owned], cell);
-        p.select(&o);
-        self.number_density = order::permuted(&self.number_density, &o);
-        self.free_surface = order::permuted(&self.free_surface, &o);
     }
 
     /// Removes the owned fluid particles that have passed over a wall, returning their ids.
@@ -662,10 +638,17 @@ impl<const D: usize> Simulation<D> {
             .map(|i| p.id[i])
             .collect();
         if !ids.is_empty() {
-            let kept: Vec<usize> = (0..p.n_owned).filter(|&i| !gone[i]).collect();
-            self.particles.select(&kept);
-            self.number_density = order::permuted(&self.number_density, &kept);
-            self.free_surface = order::permuted(&self.free_surface, &kept);
+            self.particles.retain(|i| !gone[i]);
+            fn keep<T: Copy>(v: &mut Vec<T>, gone: &[bool]) {
+                *v = v
+                    .iter()
+                    .zip(gone)
+                    .filter(|(_, &g)| !g)
+                    .map(|(&x, _)| x)
+                    .collect();
+            }
+            keep(&mut self.number_density, &gone);
+            keep(&mut self.free_surface, &gone);
         }
         ids
     }
