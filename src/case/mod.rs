@@ -605,10 +605,9 @@ impl Method {
     ///
     /// The stabilised method's free surface is the scan in 2D and the neighbour count in 3D.
     /// With p = 0 on them, the sum form puts no pressure between two surface particles, and
-    /// the scan, which finds the whole surface, leaves more of them to the collisions: in the
-    /// SPHERIC case six times as many collide a step as under the count, the impact on the box
-    /// comes 7 ms later, and its 5 ms peak falls from 9.7 to 7.7 kPa against MARIN's 10.6
-    /// (cases/README.md).
+    /// the scan, which finds the whole surface, leaves more of them to the collisions: in 3D
+    /// that delays and weakens the impact against the experiment (cases/README.md has the
+    /// SPHERIC figures).
     ///
     /// ```
     /// use mps::case::{Method, SurfaceRule};
