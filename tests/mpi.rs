@@ -702,6 +702,42 @@ fn a_resume_on_as_many_ranks_is_bit_for_bit() {
     }
 }
 
+/// With kept preconditioners the final checkpoint is of the last state after which the
+/// preconditioner was rebuilt (every rank copies its part): a run stopped at its end time
+/// resumes on as many ranks bit for bit where the unbroken run goes.
+#[test]
+fn with_kept_preconditioners_a_final_checkpoint_resumes_bit_for_bit_under_mpi() {
+    let _job = one_job();
+    if !mpirun_available() {
+        return;
+    }
+    let root = fresh_dir("mpi", "kept-final");
+    let case = case_file(&root, "case.toml", common::SMALL_DAM_BREAK);
+    let case = case.to_str().unwrap();
+    let (whole, part) = (root.join("whole"), root.join("part"));
+    let reuse = ["-mps_pc_reuse_steps", "10", "-q"];
+    for (dir, end) in [(&whole, "0.12"), (&part, "0.1")] {
+        let dir = dir.to_str().unwrap();
+        let args = ["run", case, "--out", dir, "--end-time", end];
+        let o = mpirun(2, &[&args[..], &reuse].concat());
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let args = [
+        "run",
+        "--resume",
+        part.to_str().unwrap(),
+        "--end-time",
+        "0.12",
+    ];
+    let o = mpirun(2, &[&args[..], &reuse].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    for name in ["steps.csv", "probes.csv", "front.csv"] {
+        let a = std::fs::read(whole.join(name)).unwrap();
+        let b = std::fs::read(part.join(name)).unwrap();
+        assert!(a == b, "{name} differs");
+    }
+}
+
 /// With kept preconditioners (`-mps_pc_reuse_steps 10`) the particles stay with their ranks
 /// between rebuilds, so every rank keeps its unknowns and the preconditioner serves 10 steps
 /// under MPI as on one process; the runs still agree with the serial one in every step.

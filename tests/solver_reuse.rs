@@ -105,13 +105,47 @@ fn with_kept_preconditioners_a_periodic_checkpoint_resumes_bit_for_bit() {
     ]
     .concat());
     assert!(o.status.success(), "{}", text(&o));
+    same_histories(&whole, &part);
+}
+
+/// The histories of `a` and `b` are the same bytes.
+fn same_histories(a: &Path, b: &Path) {
     for name in ["steps.csv", "probes.csv", "front.csv"] {
-        let a = std::fs::read(whole.join(name)).unwrap();
-        let b = std::fs::read(part.join(name)).unwrap();
+        let x = std::fs::read(a.join(name)).unwrap();
+        let y = std::fs::read(b.join(name)).unwrap();
         assert!(
-            a == b,
+            x == y,
             "{name}: the resumed run differs from the unbroken one"
         );
+    }
+}
+
+#[test]
+fn with_kept_preconditioners_the_final_checkpoint_resumes_bit_for_bit() {
+    // Stopped at its end time, or after a number of steps, a run that keeps preconditioners
+    // mostly stops between two set-ups: a resume from that state would build a new one where
+    // the unbroken run kept the old. The final checkpoint is of the last state before the
+    // kept one's set-up, and the resume re-runs the steps since.
+    let dir = fresh_dir("reuse", "final");
+    let case = case(&dir);
+    let whole = dir.join("whole");
+    let reuse = [REUSE, "10"];
+    run(
+        &case,
+        &whole,
+        &[&["--end-time", "0.12"][..], &reuse].concat(),
+    );
+    for (name, stop) in [
+        ("end", ["--end-time", "0.1"]),
+        ("steps", ["--max-steps", "57"]),
+    ] {
+        let part = dir.join(name);
+        run(&case, &part, &[&stop[..], &reuse].concat());
+        let part_s = part.to_str().unwrap();
+        let resume = ["run", "--resume", part_s, "--end-time", "0.12", "-q"];
+        let o = mps(&[&resume[..], &reuse].concat());
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        same_histories(&whole, &part);
     }
 }
 

@@ -19,11 +19,11 @@
 //! The solution meets the same tolerance whichever preconditioner was used, but its last digits
 //! depend on it. So the default is a new preconditioner every step (`-mps_pc_reuse_steps 1`),
 //! which keeps every run reproducible bit for bit, also across a stop and a resume; large runs
-//! gain from `-mps_pc_reuse_steps 10` (see docs/performance.md). With reuse, periodic
-//! checkpoints wait for a step after which the preconditioner is rebuilt anyway
-//! ([`PressureSolver::fresh_next`]), so they change nothing and resume exactly; a run resumed
-//! from its final checkpoint (its end, an interruption) starts with a new preconditioner and
-//! continues within the solver's tolerance of an unbroken run, not bit for bit.
+//! gain from `-mps_pc_reuse_steps 10` (see docs/performance.md). With reuse, every checkpoint
+//! is of a state after which the preconditioner is rebuilt anyway
+//! ([`PressureSolver::fresh_next`]), so it changes nothing and resumes exactly: periodic ones
+//! wait for such a state, and the final one (its end, an interruption) is of the last one,
+//! which the run keeps a copy of ([`crate::run::run_to`]).
 
 use crate::petsc::{Ksp, Matrix, Petsc, PetscError, Vector};
 use crate::step::solver::{PressureError, PressureSolver, SolveStats};
@@ -265,6 +265,10 @@ impl PressureSolver for PetscPressureSolver<'_> {
             self.reuse
                 .rebuild(age, self.fresh_iterations, self.last_iterations)
         })
+    }
+
+    fn may_keep(&self) -> bool {
+        self.reuse.max_age > 1
     }
 
     fn solve_owned(

@@ -721,6 +721,13 @@ impl Recorder {
 /// and a resume re-runs them at the stable Δt. Periodic checkpoints are not written during them
 /// either. The final particle file is of the end time itself.
 ///
+/// Nor may a resume inherit a fresh preconditioner where the unstopped run kept one
+/// (`-mps_pc_reuse_steps`): with a solver that may keep one, the final checkpoint is of the last
+/// state after which it started afresh ([`PressureSolver::fresh_next`]; at most the reuse's
+/// steps back), of which the run keeps a copy, and a resume re-runs the steps since. So a run
+/// stopped at its end time, by a signal or by `--max-steps`, resumes bit for bit whatever the
+/// solver keeps.
+///
 /// When `stop` is raised (by a signal handler), the step under way finishes, a checkpoint and
 /// the current particles are written, and the run returns with `interrupted` set. A failed
 /// step leaves the simulation at the last good state; that state is written (a checkpoint and
@@ -745,8 +752,16 @@ pub fn run_to<const D: usize>(
     let timers_before = sim.timers.clone();
     let mut summary = RunSummary::default();
     let mut iterations = 0usize;
-    // The state before the first step shortened to meet the end time.
-    let mut unshortened: Option<(Checkpoint, f64)> = None;
+    // The state of the final checkpoint, when it is not the current one: the last state
+    // before the first step shortened to meet the end time after which the solver started
+    // afresh. Copied at every such state when the solver may keep a preconditioner (else at
+    // the first shortened step, where it starts afresh anyway).
+    let mut resumable: Option<(Checkpoint, f64)> = None;
+    let keeps = solver.may_keep();
+    if keeps && solver.fresh_next() {
+        resumable = Some((rec.checkpoint(sim, case), sim.time));
+    }
+    let mut shortened = false;
     // Whether every step taken is in the histories.
     let mut recorded = true;
     let result = loop {
@@ -759,8 +774,11 @@ pub fn run_to<const D: usize>(
         let Some(dt) = sim.dt_towards(end_time) else {
             break Ok(());
         };
-        if unshortened.is_none() && dt < sim.stable_dt() {
-            unshortened = Some((rec.checkpoint(sim, case), sim.time));
+        if !shortened && dt < sim.stable_dt() {
+            shortened = true;
+            if solver.fresh_next() {
+                resumable = Some((rec.checkpoint(sim, case), sim.time));
+            }
         }
         let report = match sim.step(solver, dt) {
             Ok(r) => r,
@@ -772,13 +790,22 @@ pub fn run_to<const D: usize>(
             recorded = false;
             break Err(e);
         }
+        let fresh = solver.fresh_next();
         let written = rec.frame_if_due(sim).and_then(|()| {
             // A stop request is met at once by the final checkpoint below. The wall clocks of
             // the ranks differ: they write when any of them finds a checkpoint due.
-            let due =
-                !stop.load(Ordering::SeqCst) && rec.checkpoint_due(sim.time) && solver.fresh_next();
-            if unshortened.is_none() && sim.exchange().any(due) {
-                rec.write_checkpoint(sim, case)
+            let due = !stop.load(Ordering::SeqCst) && rec.checkpoint_due(sim.time) && fresh;
+            let due = !shortened && sim.exchange().any(due);
+            if (keeps && fresh && !shortened) || due {
+                let c = rec.checkpoint(sim, case);
+                let stored = match due {
+                    true => rec.store_checkpoint(&c, sim.time, sim),
+                    false => Ok(()),
+                };
+                if keeps {
+                    resumable = Some((c, sim.time));
+                }
+                stored
             } else {
                 Ok(())
             }
@@ -794,12 +821,14 @@ pub fn run_to<const D: usize>(
         on_step(sim, &report);
     };
     // The end, an interruption or a failure: the state reached is written in every case, the
-    // checkpoint first.
+    // checkpoint first. After a failure the checkpoint too is of the last good state, unless
+    // that is a shortened step's.
     let t = Instant::now();
-    let checkpoint = match (&unshortened, recorded) {
+    let current = !shortened && (result.is_err() || solver.fresh_next());
+    let checkpoint = match (&resumable, recorded) {
         (_, false) => Ok(()),
-        (Some((c, time)), true) => rec.store_checkpoint(c, *time, sim),
-        (None, true) => rec.write_checkpoint(sim, case),
+        (Some((c, time)), true) if !current => rec.store_checkpoint(c, *time, sim),
+        _ => rec.write_checkpoint(sim, case),
     };
     let frame = rec.write_frame(sim);
     sim.timers.add(Phase::Output, t.elapsed().as_secs_f64());

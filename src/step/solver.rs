@@ -51,6 +51,13 @@ pub trait PressureSolver {
     fn fresh_next(&self) -> bool {
         true
     }
+
+    /// Whether any solve may keep something from an earlier one ([`PressureSolver::fresh_next`]
+    /// false): then the run keeps a copy of the last state after which the solver starts
+    /// afresh, for its final checkpoint.
+    fn may_keep(&self) -> bool {
+        false
+    }
 }
 
 /// Failures of the pressure stage.
