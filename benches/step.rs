@@ -84,7 +84,9 @@ fn bench<const D: usize>(
     case: &Case,
     stretch: Stretch,
 ) -> Option<(usize, f64)> {
-    set_default_options(petsc, D).unwrap();
+    // As `mps run` chooses: by the case's pressure rows.
+    let rows = geometry::count(case).map_or(0, |n| n.fluid + n.wall);
+    set_default_options(petsc, D, rows).unwrap();
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
         // The slabs along the axis of the cost model, as `mps run` cuts them, or along
         // `MPS_BENCH_AXIS` (0, 1 or 2).

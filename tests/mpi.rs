@@ -663,32 +663,31 @@ fn a_resume_on_as_many_ranks_is_bit_for_bit() {
     let case = case_file(&root, "case.toml", common::SMALL_DAM_BREAK);
     let case = case.to_str().unwrap();
     let (whole, part) = (root.join("whole"), root.join("part"));
+    // A preconditioner a step, so that the final checkpoints are of the states stopped at (the
+    // default BoomerAMG under MPI is kept: the test below).
+    let fresh = ["-mps_pc_reuse_steps", "1"];
     for (dir, steps) in [(&whole, "60"), (&part, "30")] {
-        let o = mpirun(
-            3,
-            &[
-                "run",
-                case,
-                "--out",
-                dir.to_str().unwrap(),
-                "--max-steps",
-                steps,
-                "-q",
-            ],
-        );
+        let args = [
+            "run",
+            case,
+            "--out",
+            dir.to_str().unwrap(),
+            "--max-steps",
+            steps,
+            "-q",
+        ];
+        let o = mpirun(3, &[&args[..], &fresh].concat());
         assert!(o.status.success(), "{}", text(&o));
     }
-    let o = mpirun(
-        3,
-        &[
-            "run",
-            "--resume",
-            part.to_str().unwrap(),
-            "--max-steps",
-            "30",
-            "-q",
-        ],
-    );
+    let args = [
+        "run",
+        "--resume",
+        part.to_str().unwrap(),
+        "--max-steps",
+        "30",
+        "-q",
+    ];
+    let o = mpirun(3, &[&args[..], &fresh].concat());
     assert!(o.status.success(), "{}", text(&o));
     for name in [
         "checkpoint_0000000060.bin",

@@ -150,6 +150,46 @@ fn with_kept_preconditioners_the_final_checkpoint_resumes_bit_for_bit() {
 }
 
 #[test]
+fn on_one_process_the_default_preconditioner_follows_the_cases_size() {
+    // Below mps::petsc::pressure_solver::AMG_ROWS pressure rows, ICC built every step; from
+    // there BoomerAMG, each hierarchy kept for up to 10 steps, and the run says so. What the
+    // user gives wins, with PETSc's usual new preconditioner each step.
+    let dir = fresh_dir("reuse", "by-size");
+    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break_paper.toml");
+    // l0 = 0.004 m: 16,394 particles, 13,122 of them fluid (the paper's case has 2,006 rows).
+    let fine = ["--set", "numerics.l0=0.004"];
+    let steps = ["--max-steps", "12"];
+    let cases: [(&str, &[&str], u64); 4] = [
+        ("small", &[], 12),
+        ("large", &fine, 2),
+        ("large-hypre", &[fine[0], fine[1], "-pc_type", "hypre"], 12),
+        ("large-icc", &[fine[0], fine[1], "-pc_type", "icc"], 12),
+    ];
+    for (name, args, setups) in cases {
+        let out = dir.join(name);
+        let a = [
+            &["run", paper.to_str().unwrap(), "--out"][..],
+            &[out.to_str().unwrap()],
+            &steps,
+            args,
+        ]
+        .concat();
+        let o = mps(&a);
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let note =
+            String::from_utf8_lossy(&o.stderr).contains("CG with BoomerAMG, each hierarchy kept");
+        assert_eq!(note, name == "large", "{name}: {}", text(&o));
+        let (s, n) = setups_and_steps(&out);
+        assert_eq!(n, 12, "{name}");
+        // Kept: one set-up, or two if the iterations grow past the limit.
+        match setups {
+            12 => assert_eq!(s, 12, "{name}: a set-up a step"),
+            _ => assert!((1..=setups).contains(&s), "{name}: {s} set-ups in 12 steps"),
+        }
+    }
+}
+
+#[test]
 fn bad_reuse_options_are_refused_with_their_name() {
     let dir = fresh_dir("reuse", "bad");
     let case = case(&dir);

@@ -198,15 +198,22 @@ fn run_case<const D: usize>(
         // A resumed run keeps writing what its particle files hold, --boundary or not.
         boundary: args.boundary || (resume && wrote_boundary(dir)),
     };
-    let note = set_default_options(petsc, D)?;
+    // The case's rows, not the checkpoint's: a resume chooses the solver its run chose.
+    let rows = mps::model::geometry::count(case).map_or(0, |n| n.fluid + n.wall);
+    let note = set_default_options(petsc, D, rows)?;
     let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
     let (_, pc_type) = solver.types()?;
     check_parallel(petsc, &pc_type).map_err(anyhow::Error::msg)?;
     if let (Some(note), true) = (note, root && !args.quiet) {
+        let why = match petsc.size() {
+            1 => format!(
+                "{rows} pressure rows (ICC below {})",
+                mps::petsc::pressure_solver::AMG_ROWS
+            ),
+            n => format!("{n} MPI ranks (PETSc's ICC is sequential)"),
+        };
         eprintln!(
-            "note: {} MPI ranks: the pressure solver is CG with {note} (PETSc's ICC is \
-             sequential); give -pc_type to choose another",
-            petsc.size()
+            "note: {why}: the pressure solver is CG with {note}; give -pc_type to choose another"
         );
     }
     let mut x = exchange::<D>(petsc, case, args.slab_axis)?;

@@ -140,29 +140,53 @@ pub const BOOMERAMG_3D: [(&str, &str); 5] = [
     ("-ksp_rtol", "1e-9"),
 ];
 
-/// The options a run of a `dimension`-D case uses where the user gives none: CG with
-/// incomplete Cholesky, a relative tolerance of 1e-8 and an iteration cap. PETSc's ICC is
-/// sequential: under MPI the preconditioner defaults to BoomerAMG (block Jacobi with ICC blocks
-/// where this PETSc has no hypre), and the choice made is returned, for the run to say so.
+/// PPE rows (fluid and wall particles) from which a run on one process defaults to BoomerAMG
+/// rather than ICC. ICC's iterations grow with the size while BoomerAMG's barely do, and a
+/// hierarchy kept for [`AMG_REUSE_STEPS`] solves costs little to set up: ICC is the faster only
+/// on small cases (the README's size sweep, "The solver by default").
+pub const AMG_ROWS: u128 = 10_000;
+
+/// The solves a BoomerAMG hierarchy serves when the run chose BoomerAMG itself (a large case,
+/// or MPI) and the user gives no `-mps_pc_reuse_steps`.
+pub const AMG_REUSE_STEPS: &str = "10";
+
+/// The options a run of a `dimension`-D case with `rows` PPE rows (its fluid and wall
+/// particles) uses where the user gives none: CG, a relative tolerance of 1e-8 and an
+/// iteration cap, and the preconditioner
+///
+/// * on one process, incomplete Cholesky below [`AMG_ROWS`] rows and BoomerAMG kept for up to
+///   [`AMG_REUSE_STEPS`] solves from there (ICC where this PETSc has no hypre);
+/// * under MPI (PETSc's ICC is sequential), that BoomerAMG at any size, or block Jacobi with ICC
+///   blocks where this PETSc has no hypre.
+///
+/// When the run chose BoomerAMG or block Jacobi, the choice is returned, for the run to say so.
 /// BoomerAMG, chosen or by default, gets [`BOOMERAMG_SMOOTHER`], and in 3D [`BOOMERAMG_3D`].
+/// The rows are the case's at its start, so that a resumed run chooses as the run did.
 ///
 /// The options database is the process's: a process that runs cases of both dimensions keeps
 /// the 3D options once it has set them.
 pub fn set_default_options(
     petsc: &Petsc,
     dimension: usize,
-) -> Result<Option<&'static str>, PetscError> {
+    rows: u128,
+) -> Result<Option<String>, PetscError> {
     petsc.set_default("-ksp_type", "cg")?;
     let mut note = None;
-    if petsc.size() == 1 {
+    let serial = petsc.size() == 1;
+    let hypre = crate::petsc::pc_type_available(petsc, "hypre")?;
+    if serial && (rows < AMG_ROWS || !hypre) {
         petsc.set_default("-pc_type", "icc")?;
-    } else if crate::petsc::pc_type_available(petsc, "hypre")? {
+    } else if hypre {
         if petsc.set_default("-pc_type", "hypre")? {
-            note = Some("BoomerAMG (-pc_type hypre)");
+            petsc.set_default("-mps_pc_reuse_steps", AMG_REUSE_STEPS)?;
+            note = Some(format!(
+                "BoomerAMG, each hierarchy kept for up to {AMG_REUSE_STEPS} steps (-pc_type hypre \
+                 -mps_pc_reuse_steps {AMG_REUSE_STEPS})"
+            ));
         }
     } else if petsc.set_default("-pc_type", "bjacobi")? {
         petsc.set_default("-sub_pc_type", "icc")?;
-        note = Some("block Jacobi with ICC blocks (-pc_type bjacobi -sub_pc_type icc)");
+        note = Some("block Jacobi with ICC blocks (-pc_type bjacobi -sub_pc_type icc)".into());
     }
     if petsc.get_string("-pc_type")?.as_deref() == Some("hypre") {
         // A relaxation the user names for any direction is theirs for all: `_all` would be
