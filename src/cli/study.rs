@@ -90,7 +90,8 @@ pub struct SolverArgs {
     #[command(flatten)]
     common: Common,
     /// A solver as PETSc options, e.g. "-ksp_type cg -pc_type hypre" (repeat for each; default:
-    /// CG with ICC, BoomerAMG, GAMG and Jacobi, and GMRES with ILU).
+    /// CG with ICC, BoomerAMG set up every step and kept for up to 10 steps, GAMG and Jacobi,
+    /// and GMRES with ILU).
     #[arg(long = "solver", value_name = "OPTIONS", allow_hyphen_values = true)]
     solvers: Vec<String>,
     /// Particle spacings: l0, l0/k, k*l0 or metres, comma-separated [default: l0,l0/2,l0/4;

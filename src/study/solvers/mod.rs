@@ -31,10 +31,12 @@ pub struct SolverSpec {
     pub slug: String,
 }
 
-/// The default solver list: CG with ICC, BoomerAMG, GAMG and Jacobi, and GMRES with ILU.
-pub const DEFAULT_SOLVERS: [&str; 5] = [
+/// The default solver list: CG with ICC, BoomerAMG (set up every step, and kept for up to 10
+/// steps as `mps run` keeps it on large cases), GAMG and Jacobi, and GMRES with ILU.
+pub const DEFAULT_SOLVERS: [&str; 6] = [
     "-ksp_type cg -pc_type icc",
     "-ksp_type cg -pc_type hypre",
+    "-ksp_type cg -pc_type hypre -mps_pc_reuse_steps 10",
     "-ksp_type cg -pc_type gamg",
     "-ksp_type cg -pc_type jacobi",
     "-ksp_type gmres -pc_type ilu",
