@@ -85,7 +85,7 @@ fn bench<const D: usize>(
     stretch: Stretch,
 ) -> Option<(usize, f64)> {
     // As `mps run` chooses: by the case's pressure rows.
-    let rows = geometry::count(case).map_or(0, |n| n.fluid + n.wall);
+    let rows = geometry::count(case).map_or(0, |n| n.pressure_rows());
     set_default_options(petsc, D, rows).unwrap();
     let exchange: Box<dyn Exchange<D>> = if petsc.size() > 1 {
         // The slabs along the axis of the cost model, as `mps run` cuts them, or along

@@ -689,15 +689,21 @@ fn a_resume_on_as_many_ranks_is_bit_for_bit() {
     ];
     let o = mpirun(3, &[&args[..], &fresh].concat());
     assert!(o.status.success(), "{}", text(&o));
-    for name in [
+    let names = [
         "checkpoint_0000000060.bin",
         "steps.csv",
         "probes.csv",
         "front.csv",
-    ] {
-        let a = std::fs::read(whole.join(name)).unwrap();
-        let b = std::fs::read(part.join(name)).unwrap();
-        assert!(a == b, "{name} differs");
+    ];
+    same_files(&whole, &part, &names);
+}
+
+/// Each file of `names` holds the same bytes in `a` and in `b`.
+fn same_files(a: &Path, b: &Path, names: &[&str]) {
+    for name in names {
+        let x = std::fs::read(a.join(name)).unwrap();
+        let y = std::fs::read(b.join(name)).unwrap();
+        assert!(x == y, "{name} differs");
     }
 }
 
@@ -730,11 +736,7 @@ fn with_kept_preconditioners_a_final_checkpoint_resumes_bit_for_bit_under_mpi() 
     ];
     let o = mpirun(2, &[&args[..], &reuse].concat());
     assert!(o.status.success(), "{}", text(&o));
-    for name in ["steps.csv", "probes.csv", "front.csv"] {
-        let a = std::fs::read(whole.join(name)).unwrap();
-        let b = std::fs::read(part.join(name)).unwrap();
-        assert!(a == b, "{name} differs");
-    }
+    same_files(&whole, &part, &["steps.csv", "probes.csv", "front.csv"]);
 }
 
 /// With kept preconditioners (`-mps_pc_reuse_steps 10`) the particles stay with their ranks

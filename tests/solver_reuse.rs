@@ -159,13 +159,18 @@ fn on_one_process_the_default_preconditioner_follows_the_cases_size() {
     // l0 = 0.004 m: 16,394 particles, 13,122 of them fluid (the paper's case has 2,006 rows).
     let fine = ["--set", "numerics.l0=0.004"];
     let steps = ["--max-steps", "12"];
-    let cases: [(&str, &[&str], u64); 4] = [
-        ("small", &[], 12),
-        ("large", &fine, 2),
-        ("large-hypre", &[fine[0], fine[1], "-pc_type", "hypre"], 12),
-        ("large-icc", &[fine[0], fine[1], "-pc_type", "icc"], 12),
+    // (name, options, whether the preconditioner is kept)
+    let cases: [(&str, &[&str], bool); 4] = [
+        ("small", &[], false),
+        ("large", &fine, true),
+        (
+            "large-hypre",
+            &[fine[0], fine[1], "-pc_type", "hypre"],
+            false,
+        ),
+        ("large-icc", &[fine[0], fine[1], "-pc_type", "icc"], false),
     ];
-    for (name, args, setups) in cases {
+    for (name, args, kept) in cases {
         let out = dir.join(name);
         let a = [
             &["run", paper.to_str().unwrap(), "--out"][..],
@@ -182,9 +187,9 @@ fn on_one_process_the_default_preconditioner_follows_the_cases_size() {
         let (s, n) = setups_and_steps(&out);
         assert_eq!(n, 12, "{name}");
         // Kept: one set-up, or two if the iterations grow past the limit.
-        match setups {
-            12 => assert_eq!(s, 12, "{name}: a set-up a step"),
-            _ => assert!((1..=setups).contains(&s), "{name}: {s} set-ups in 12 steps"),
+        match kept {
+            true => assert!((1..=2).contains(&s), "{name}: {s} set-ups in 12 steps"),
+            false => assert_eq!(s, 12, "{name}: a set-up a step"),
         }
     }
 }

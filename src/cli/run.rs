@@ -199,7 +199,7 @@ fn run_case<const D: usize>(
         boundary: args.boundary || (resume && wrote_boundary(dir)),
     };
     // The case's rows, not the checkpoint's: a resume chooses the solver its run chose.
-    let rows = mps::model::geometry::count(case).map_or(0, |n| n.fluid + n.wall);
+    let rows = mps::model::geometry::count(case).map_or(0, |n| n.pressure_rows());
     let note = set_default_options(petsc, D, rows)?;
     let mut solver = PetscPressureSolver::new(petsc).context("configuring the pressure solver")?;
     let (_, pc_type) = solver.types()?;

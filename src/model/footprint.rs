@@ -40,12 +40,11 @@ pub fn peak_bytes(case: &Case, counts: &Counts) -> f64 {
             4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
         }
     };
-    let (fluid, wall, all) = (
+    let (fluid, unknowns, all) = (
         counts.fluid as f64,
-        counts.wall as f64,
+        counts.pressure_rows() as f64,
         counts.total() as f64,
     );
-    let unknowns = fluid + wall;
     let vector = F64 * d;
 
     // Every particle: its state (position, velocity, pressure, kind, id, number density, free

@@ -63,6 +63,11 @@ impl Counts {
     pub fn total(&self) -> u128 {
         self.fluid + self.wall + self.dummy
     }
+
+    /// The rows of the pressure equation: a row for every fluid and wall particle.
+    pub fn pressure_rows(&self) -> u128 {
+        self.fluid + self.wall
+    }
 }
 
 /// The particles [`build`] would make, counted from the lengths alone, so that a case too large

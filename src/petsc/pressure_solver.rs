@@ -173,10 +173,8 @@ pub fn set_default_options(
     petsc.set_default("-ksp_type", "cg")?;
     let mut note = None;
     let serial = petsc.size() == 1;
-    let hypre = crate::petsc::pc_type_available(petsc, "hypre")?;
-    if serial && (rows < AMG_ROWS || !hypre) {
-        petsc.set_default("-pc_type", "icc")?;
-    } else if hypre {
+    let amg = !(serial && rows < AMG_ROWS) && crate::petsc::pc_type_available(petsc, "hypre")?;
+    if amg {
         if petsc.set_default("-pc_type", "hypre")? {
             petsc.set_default("-mps_pc_reuse_steps", AMG_REUSE_STEPS)?;
             note = Some(format!(
@@ -184,6 +182,8 @@ pub fn set_default_options(
                  -mps_pc_reuse_steps {AMG_REUSE_STEPS})"
             ));
         }
+    } else if serial {
+        petsc.set_default("-pc_type", "icc")?;
     } else if petsc.set_default("-pc_type", "bjacobi")? {
         petsc.set_default("-sub_pc_type", "icc")?;
         note = Some("block Jacobi with ICC blocks (-pc_type bjacobi -sub_pc_type icc)".into());
