@@ -3,10 +3,10 @@
 //! Space is cut into cubic cells half as wide as the search radius; particles are counting-sorted
 //! into cells, so each particle's neighbours lie in the `5^D` cells around its own. The build is
 //! O(N) and parallel (rayon); one search at the largest radius in use serves every operator:
-//! it gives the lists at the search's radius or, in the same pass, a short list at a smaller
-//! one, and each operator then keeps the neighbours inside its own radius. The search's grid
-//! ([`Grid`]) finds a particle's neighbours again at any radius up to the search's without a
-//! stored list, for an operator that reads them once (the viscous term's long list).
+//! it stores the lists at each particle's radius, and each operator then keeps the neighbours
+//! inside its own. An operator that reads a longer list once (the viscous term) is handed each
+//! particle's in the same walk over the cells ([`NeighbourList::fill`]), and it is never
+//! stored: in 3D it would be the largest structure of a step.
 //!
 //! The order of every neighbour list is fixed by the cell scan (cells in lexicographic order,
 //! particles within a cell by index), whatever the number of threads, so every sum over
@@ -132,26 +132,21 @@ impl NeighbourList {
         radius_of: impl Fn(usize) -> f64 + Sync,
     ) -> Result<Self, NeighbourError> {
         let mut list = NeighbourList::default();
-        list.rebuild(positions, n_query, radius, radius_of, None)?;
+        list.rebuild(positions, n_query, radius, radius_of)?;
         Ok(list)
     }
 
-    /// Rebuilds this list as [`NeighbourList::build_for`] would, reusing its storage, and,
-    /// with `short = Some((list, r_short))`, fills `list` in the same pass with the short list
-    /// of the neighbours closer than `r_short` (≤ `radius`), in the same order: what
-    /// [`NeighbourList::within`] would cut from this list. On an error both lists are left
-    /// empty. Returns the search's cell grid, which finds any particle's neighbours again
-    /// without a stored list ([`Grid::neighbours`]).
+    /// Rebuilds this list as [`NeighbourList::build_for`] would, reusing its storage (on an
+    /// error it is left empty), and returns the search's cell grid.
     ///
     /// ```
     /// use mps::model::neighbours::NeighbourList;
     /// use nalgebra::Vector2;
     /// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(0.5, 0.0), Vector2::new(0.9, 0.0)];
-    /// let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
-    /// long.rebuild(&p, 3, 1.0, |_| 1.0, Some((&mut short, 0.6))).unwrap();
-    /// assert_eq!(long.of(0), &[1, 2]);
-    /// assert_eq!(short.of(0), &[1]);
-    /// assert_eq!(short.of(2), &[1]);
+    /// let mut list = NeighbourList::default();
+    /// list.rebuild(&p, 3, 1.0, |i| if i == 0 { 0.6 } else { 1.0 }).unwrap();
+    /// assert_eq!(list.of(0), &[1]);
+    /// assert_eq!(list.of(2), &[0, 1]);
     /// ```
     pub fn rebuild<const D: usize>(
         &mut self,
@@ -159,96 +154,107 @@ impl NeighbourList {
         n_query: usize,
         radius: f64,
         radius_of: impl Fn(usize) -> f64 + Sync,
-        short: Option<(&mut NeighbourList, f64)>,
     ) -> Result<Grid<D>, NeighbourError> {
-        assert!(radius > 0.0 && n_query <= positions.len());
-        let mut empty = NeighbourList::default();
-        let (short, r_short) = match short {
-            Some((s, r)) => {
-                assert!(r <= radius);
-                (s, r)
-            }
-            None => (&mut empty, 0.0),
-        };
-        // The lists keep their storage (and their lengths, the next fill's estimate) unless
-        // the search fails, which leaves them empty.
-        let found = match positions
-            .par_iter()
-            .position_first(|p| p.iter().any(|c| !c.is_finite()))
-        {
-            Some(index) => Err(NeighbourError::NonFinite { index }),
-            // Cells half the radius wide, scanned two deep: in 2D 25 cells of a quarter of the
-            // area hold fewer candidates than 9 cells as wide as the radius (about 0.6 times as
-            // many).
-            None => CellGrid::new(positions, 0.5 * radius),
-        };
-        let grid = match found {
-            Ok(grid) => grid,
-            Err(e) => {
-                self.reset(0, radius);
-                short.reset(0, r_short);
-                return Err(e);
-            }
-        };
-        let n_chunks = n_query.div_ceil(CHUNK);
-        self.reset(n_chunks, radius);
-        short.reset(n_chunks, r_short);
-        self.len = n_query;
-        short.len = n_query;
-        let rs2 = r_short * r_short;
+        let grid = Grid::new(positions, radius).inspect_err(|_| self.reset(0, radius))?;
+        let mut none = vec![(); n_query];
+        self.fill(
+            &grid,
+            positions,
+            n_query,
+            radius_of,
+            |_| 0.0,
+            |_, _| (),
+            &mut none,
+        );
+        Ok(grid)
+    }
 
-        // Each chunk of query particles fills its own lists: one pass over the candidate pairs.
+    /// Fills this list, reusing its storage, from `grid` (built from `positions`): for each of
+    /// the first `n_query` particles `i`, the particles closer than `radius_of(i)`, as
+    /// [`NeighbourList::build_for`] gives them. In the same walk over the cells, a particle
+    /// with `visit_radius(i) > 0` gets `out[i] = visit(i, near)`, `near` the particles closer
+    /// than that radius in the same order (the list a build at that radius would give it),
+    /// never stored: for an operator that reads a long list once (the viscous term).
+    /// Radii are capped at the grid's.
+    ///
+    /// ```
+    /// use mps::model::neighbours::{Grid, NeighbourList};
+    /// use nalgebra::Vector2;
+    /// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(0.5, 0.0), Vector2::new(0.9, 0.0)];
+    /// let grid = Grid::new(&p, 1.0).unwrap();
+    /// let (mut short, mut count) = (NeighbourList::default(), vec![0; 3]);
+    /// short.fill(&grid, &p, 3, |_| 0.6, |_| 1.0, |_, near| near.len(), &mut count);
+    /// assert_eq!(short.of(0), &[1]);
+    /// assert_eq!(count, [2, 2, 2]);
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn fill<const D: usize, T: Send>(
+        &mut self,
+        grid: &Grid<D>,
+        positions: &[VecD<D>],
+        n_query: usize,
+        radius_of: impl Fn(usize) -> f64 + Sync,
+        visit_radius: impl Fn(usize) -> f64 + Sync,
+        visit: impl Fn(usize, &[u32]) -> T + Sync,
+        out: &mut [T],
+    ) {
+        assert!(n_query <= positions.len() && out.len() == n_query);
+        let (g, radius) = (&grid.cells, grid.radius);
+        self.reset(n_query.div_ceil(CHUNK), radius);
+        self.len = n_query;
+        // Each chunk of query particles fills its own list: one pass over the candidate pairs.
         self.chunks
             .par_iter_mut()
-            .zip(short.chunks.par_iter_mut())
+            .zip(out.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(c, (long, near))| {
-                let expect = (long.indices.len(), near.indices.len());
-                long.clear();
-                near.clear();
-                long.reserve_like(expect.0);
-                near.reserve_like(expect.1);
+            .for_each_init(Vec::new, |near, (c, (list, out))| {
+                let expect = list.indices.len();
+                list.clear();
+                list.reserve_like(expect);
                 let first = c * CHUNK;
-                let last = ((c + 1) * CHUNK).min(n_query);
-                // Entries written so far. The lists are kept longer than that, with room for
-                // the candidates of a run past the end, and cut to it at the end: sizing them
-                // run by run was a call to memset per run, a fifth of the search.
-                let (mut a, mut b) = (0, 0);
-                for (i, &pi) in positions[first..last].iter().enumerate() {
-                    let i = first + i;
-                    let ri = radius_of(i).min(radius);
-                    if ri > 0.0 {
-                        let r2 = ri * ri;
-                        grid.for_each_run(&pi, ri, |run| {
-                            room(&mut long.indices, a + run.len());
-                            room(&mut near.indices, b + run.len());
-                            // Without branches: whether a candidate is in is a coin toss the
-                            // processor cannot predict, so every candidate is written at the
-                            // list's end and the end moves on only for those in.
-                            let (la, nb) = (&mut long.indices[..], &mut near.indices[..]);
-                            for (&j, pj) in grid.sorted[run.clone()].iter().zip(&grid.position[run])
-                            {
+                // Entries written so far. The list is kept longer than that, with room for the
+                // candidates of a run past the end, and cut to it at the end: sizing it run by
+                // run was a call to memset per run, a fifth of the search.
+                let mut a = 0;
+                for (k, out) in out.iter_mut().enumerate() {
+                    let i = first + k;
+                    let pi = positions[i];
+                    let ri = radius_of(i).clamp(0.0, radius);
+                    let (r2, rv) = (ri * ri, visit_radius(i).min(radius));
+                    // Without branches: whether a candidate is in is a coin toss the processor
+                    // cannot predict, so every candidate is written at the list's end and the
+                    // end moves on only for those in.
+                    if rv > 0.0 {
+                        let (v2, mut b) = (rv * rv, 0);
+                        g.for_each_run(&pi, rv.max(ri), |run| {
+                            room(&mut list.indices, a + run.len());
+                            room(near, b + run.len());
+                            let (la, nb) = (&mut list.indices[..], &mut near[..]);
+                            for (&j, pj) in g.sorted[run.clone()].iter().zip(&g.position[run]) {
                                 let d2 = (pj - pi).norm_squared();
-                                let inside = (d2 < r2) & (j as usize != i);
+                                let other = j as usize != i;
                                 la[a] = j;
-                                a += inside as usize;
+                                a += ((d2 < r2) & other) as usize;
                                 nb[b] = j;
-                                b += (inside & (d2 < rs2)) as usize;
+                                b += ((d2 < v2) & other) as usize;
+                            }
+                        });
+                        *out = visit(i, &near[..b]);
+                    } else if ri > 0.0 {
+                        g.for_each_run(&pi, ri, |run| {
+                            room(&mut list.indices, a + run.len());
+                            let la = &mut list.indices[..];
+                            for (&j, pj) in g.sorted[run.clone()].iter().zip(&g.position[run]) {
+                                la[a] = j;
+                                a += (((pj - pi).norm_squared() < r2) & (j as usize != i)) as usize;
                             }
                         });
                     }
-                    long.offsets.push(a as u32);
-                    near.offsets.push(b as u32);
+                    list.offsets.push(a as u32);
                 }
-                long.indices.truncate(a);
-                near.indices.truncate(b);
-                long.trim();
-                near.trim();
+                list.indices.truncate(a);
+                list.trim();
             });
-        Ok(Grid {
-            cells: grid,
-            radius,
-        })
     }
 
     /// Empties the list and sizes it for `n_chunks` chunks, keeping their storage.
@@ -414,49 +420,29 @@ fn room(v: &mut Vec<u32>, len: usize) {
     }
 }
 
-/// The cell grid of a search, kept so that an operator can walk a particle's neighbours at a
-/// radius up to the search's without a stored list: the viscous term's long list is the
-/// largest structure of a 3D step, and it is read once.
+/// The cell grid of a search: the particles counting-sorted into cells, from which
+/// [`NeighbourList::fill`] makes the lists.
 pub struct Grid<const D: usize> {
     cells: CellGrid<D>,
     radius: f64,
 }
 
 impl<const D: usize> Grid<D> {
-    /// The particles other than `i` closer than `r` (at most the search's radius) to `p`, the
-    /// position of particle `i` at the search: the list that a [`NeighbourList::rebuild`] at
-    /// `r` gives particle `i`, in its order, written into `buf` (which keeps its length from
-    /// call to call, so that it is zero-filled only as it grows).
-    ///
-    /// ```
-    /// use mps::model::neighbours::NeighbourList;
-    /// use nalgebra::Vector2;
-    /// let p = vec![Vector2::new(0.0, 0.0), Vector2::new(0.5, 0.0), Vector2::new(0.9, 0.0)];
-    /// let mut short = NeighbourList::default();
-    /// let grid = short.rebuild(&p, 3, 1.0, |_| 0.6, None).unwrap();
-    /// let mut buf = Vec::new();
-    /// assert_eq!(short.of(0), &[1]);
-    /// assert_eq!(grid.neighbours(0, &p[0], 1.0, &mut buf), &[1, 2]);
-    /// ```
-    pub fn neighbours<'b>(
-        &self,
-        i: usize,
-        p: &VecD<D>,
-        r: f64,
-        buf: &'b mut Vec<u32>,
-    ) -> &'b [u32] {
-        assert!(r <= self.radius);
-        let (g, r2) = (&self.cells, r * r);
-        let mut a = 0;
-        g.for_each_run(p, r, |run| {
-            room(buf, a + run.len());
-            // Branchless, as in the search.
-            for (&j, pj) in g.sorted[run.clone()].iter().zip(&g.position[run]) {
-                buf[a] = j;
-                a += ((pj - p).norm_squared() < r2 && j as usize != i) as usize;
-            }
-        });
-        &buf[..a]
+    /// The cell grid of `positions` for a search up to `radius`: cells half the radius wide,
+    /// scanned two deep (in 2D 25 cells of a quarter of the area hold fewer candidates than 9
+    /// cells as wide as the radius, about 0.6 times as many).
+    pub fn new(positions: &[VecD<D>], radius: f64) -> Result<Self, NeighbourError> {
+        assert!(radius > 0.0);
+        if let Some(index) = positions
+            .par_iter()
+            .position_first(|p| p.iter().any(|c| !c.is_finite()))
+        {
+            return Err(NeighbourError::NonFinite { index });
+        }
+        Ok(Grid {
+            cells: CellGrid::new(positions, 0.5 * radius)?,
+            radius,
+        })
     }
 }
 
@@ -673,8 +659,31 @@ mod tests {
         );
     }
 
-    /// The lists a rebuild reuses give what fresh ones give, whatever they held before (more
-    /// particles, fewer, a failed search); a failed search leaves both empty.
+    /// The list stored at `r_short` and the lists visited at `radius` of the first `n` of
+    /// `pts`, from one fill.
+    fn short_and_long<const D: usize>(
+        short: &mut NeighbourList,
+        pts: &[VecD<D>],
+        n: usize,
+        radius: f64,
+        r_short: f64,
+    ) -> Vec<Vec<u32>> {
+        let grid = Grid::new(pts, radius).unwrap();
+        let mut long = vec![Vec::new(); n];
+        short.fill(
+            &grid,
+            pts,
+            n,
+            |_| r_short,
+            |_| radius,
+            |_, near| near.to_vec(),
+            &mut long,
+        );
+        long
+    }
+
+    /// The lists a rebuild or a fill reuses give what fresh ones give, whatever they held
+    /// before (more particles, fewer, a failed search); a failed search leaves the list empty.
     #[test]
     fn a_rebuild_equals_a_fresh_build() {
         let mut seed = 7;
@@ -682,35 +691,26 @@ mod tests {
             .map(|_| Vector2::new(lcg(&mut seed) * 3.0, lcg(&mut seed)))
             .collect();
         let fresh = |n: usize| {
-            let (mut l, mut s) = (NeighbourList::default(), NeighbourList::default());
-            l.rebuild(&pts[..n], n, 0.1, |_| 0.1, Some((&mut s, 0.05)))
-                .unwrap();
+            let mut s = NeighbourList::default();
+            let l = short_and_long(&mut s, &pts[..n], n, 0.1, 0.05);
             (l, s)
         };
         let same = |a: &NeighbourList, b: &NeighbourList| {
             a.len() == b.len() && (0..a.len()).all(|i| a.of(i) == b.of(i))
         };
-        let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
+        let mut short = NeighbourList::default();
         for n in [3000, 700, 3000, 2999] {
-            long.rebuild(&pts[..n], n, 0.1, |_| 0.1, Some((&mut short, 0.05)))
-                .unwrap();
+            let long = short_and_long(&mut short, &pts[..n], n, 0.1, 0.05);
             let (l, s) = fresh(n);
-            assert!(same(&long, &l) && same(&short, &s), "{n} particles");
-            assert!(long.total() > 0 && short.total() > 0);
+            assert!(long == l && same(&short, &s), "{n} particles");
+            assert!(short.total() > 0 && long.iter().map(Vec::len).sum::<usize>() > short.total());
         }
         let mut bad = pts.clone();
         bad[5].x = f64::NAN;
-        assert!(long
-            .rebuild(&bad, 3000, 0.1, |_| 0.1, Some((&mut short, 0.05)))
-            .is_err());
-        assert_eq!(
-            (long.len(), long.total(), short.len(), short.total()),
-            (0, 0, 0, 0)
-        );
-        long.rebuild(&pts, 3000, 0.1, |_| 0.1, Some((&mut short, 0.05)))
-            .unwrap();
-        let (l, s) = fresh(3000);
-        assert!(same(&long, &l) && same(&short, &s));
+        assert!(short.rebuild(&bad, 3000, 0.1, |_| 0.05).is_err());
+        assert_eq!((short.len(), short.total()), (0, 0));
+        short.rebuild(&pts, 3000, 0.1, |_| 0.05).unwrap();
+        assert!(same(&short, &fresh(3000).1));
     }
 
     fn lcg(seed: &mut u64) -> f64 {
@@ -721,7 +721,8 @@ mod tests {
     }
 
     /// Every list is in cell-scan order, (cell of j, j) ascending, the order the sums over
-    /// neighbours depend on, and the short list is the long one cut at its radius.
+    /// neighbours depend on, whether stored or visited, and a list stored beside a visited
+    /// one is the visited one cut at its radius.
     fn lists_are_in_cell_order<const D: usize>() {
         let mut seed = 3;
         let n = 2000;
@@ -731,44 +732,38 @@ mod tests {
         // About 90 (2D) or 60 (3D) neighbours in the long list, 18 or 6 in the short one.
         let radius = if D == 2 { 0.12 } else { 0.2 };
         let r_short = 0.45 * radius;
+        let r_of = |i: usize| if i % 3 == 0 { 0.5 * radius } else { radius };
         let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
-        // Two rebuilds: the second reuses the first's storage and must give the same lists.
+        let grid = CellGrid::new(&pts, 0.5 * radius).unwrap();
+        let key = |j: u32| (grid.linear(&grid.cell_coords(&pts[j as usize])), j);
+        // Two rounds: the second reuses the first's storage and must give the same lists.
         for _ in 0..2 {
-            let search = long
-                .rebuild(
-                    &pts,
-                    n - 7,
-                    radius,
-                    |i| if i % 3 == 0 { 0.5 * radius } else { radius },
-                    Some((&mut short, r_short)),
-                )
-                .unwrap();
-            let grid = CellGrid::new(&pts, 0.5 * radius).unwrap();
-            let key = |j: u32| (grid.linear(&grid.cell_coords(&pts[j as usize])), j);
-            let cut = long.within(&pts, r_short);
+            let search = long.rebuild(&pts, n - 7, radius, r_of).unwrap();
+            let mut visited = vec![Vec::new(); n - 7];
+            short.fill(
+                &search,
+                &pts,
+                n - 7,
+                |_| r_short,
+                r_of,
+                |_, near| near.to_vec(),
+                &mut visited,
+            );
             assert_eq!(long.len(), n - 7);
             for i in 0..n - 7 {
-                let got = long.of(i);
-                let ri = if i % 3 == 0 { 0.5 * radius } else { radius };
                 let mut want: Vec<u32> = (0..n as u32)
-                    .filter(|&j| j as usize != i && (pts[j as usize] - pts[i]).norm() < ri)
+                    .filter(|&j| j as usize != i && (pts[j as usize] - pts[i]).norm() < r_of(i))
                     .collect();
                 want.sort_by_key(|&j| key(j));
-                assert_eq!(got, &want[..], "particle {i}");
-                assert_eq!(short.of(i), cut.of(i), "particle {i}");
-                // The search's grid finds the same neighbours, in the same order, at both radii.
-                let mut buf = vec![7; 3];
-                let near = search.neighbours(i, &pts[i], ri, &mut buf).to_vec();
-                assert_eq!(near, want, "particle {i}, from the grid");
-                let cut_short: Vec<u32> = want
+                assert_eq!(long.of(i), &want[..], "particle {i}");
+                assert_eq!(visited[i], want, "particle {i}, visited");
+                let cut: Vec<u32> = want
                     .iter()
                     .copied()
                     .filter(|&j| (pts[j as usize] - pts[i]).norm() < r_short)
                     .collect();
-                let near = search.neighbours(i, &pts[i], r_short, &mut buf);
-                assert_eq!(near, &cut_short[..], "particle {i}, at the short radius");
+                assert_eq!(short.of(i), &cut[..], "particle {i}, short");
             }
-            assert!(long.total() > 10 * n && short.total() > n);
         }
     }
 

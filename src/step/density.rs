@@ -206,10 +206,9 @@ mod tests {
             p.push(VecD::<2>::new(x[0], x[1]) * m.l0, Kind::Fluid);
         }
         p.n_owned = p.len();
-        let (mut long, mut short) = (NeighbourList::default(), NeighbourList::default());
+        let mut short = NeighbourList::default();
         let r = m.pressure_search_radius;
-        long.rebuild(&p.position, p.len(), r, |_| r, Some((&mut short, r)))
-            .unwrap();
+        short.rebuild(&p.position, p.len(), r, |_| r).unwrap();
         let mut w = PairValues::default();
         pair_weights(&m.number_density, &p.position, &short, &mut w);
         let mut s = StepState::<2> {

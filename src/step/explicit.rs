@@ -4,20 +4,26 @@
 //!
 //! with the Laplacian model, Eq. (6), at the velocity radius (re = 4.0 l0). Wall and dummy
 //! particles are at rest and count in the Laplacian, which makes the walls no-slip.
+//!
+//! The step's one neighbour search is made here: the walk over the cells that finds each fluid
+//! particle's neighbours at the viscous radius, for its sum, also fills the short lists of the
+//! pressure operators, so that no second walk at the shorter radius is made.
 
-use crate::model::neighbours::Grid;
+use crate::model::neighbours::{Grid, NeighbourList};
 use crate::model::operators::laplacian_vector;
-use crate::model::particles::{Kind, Particles};
+use crate::model::particles::{Kind, Particles, VecD};
 use crate::model::Model;
 use crate::step::StepState;
 use rayon::prelude::*;
 
-/// u* and r* of `s` for every particle given (owned and halo; only fluid particles move),
-/// each owned fluid particle's neighbours found in the search's `grid`, at the positions it
-/// was built from.
+/// u* and r* of `s` for every particle given (owned and halo; only fluid particles move), in
+/// the walk over `grid` (of the positions at the step's start) that fills `short`, the
+/// pressure operators' lists: each owned fluid particle's neighbours at the viscous radius are
+/// summed as they are found, never stored.
 pub fn predict<const D: usize>(
     p: &Particles<D>,
     grid: &Grid<D>,
+    short: &mut NeighbourList,
     m: &Model<D>,
     s: &mut StepState<D>,
 ) {
@@ -25,17 +31,30 @@ pub fn predict<const D: usize>(
     // The fluid particles' radius: the viscous one, or the pressure lists' if larger (the
     // weight drops what lies beyond the viscous one).
     let radius = m.viscous.re.max(m.pressure_search_radius);
-    // One pass: each particle's u* and r* together, its neighbours in a buffer of the task's.
-    (s.velocity, s.position) = (0..p.len())
-        .into_par_iter()
-        .map_init(Vec::new, |buf, i| {
-            if i >= p.n_owned || p.kind[i] != Kind::Fluid {
-                return (p.velocity[i], p.position[i]);
+    let mut next: Vec<(VecD<D>, VecD<D>)> = (p.velocity.par_iter().copied())
+        .zip(p.position.par_iter().copied())
+        .collect();
+    short.fill(
+        grid,
+        &p.position,
+        p.n_owned,
+        |i| match p.kind[i] {
+            Kind::Fluid | Kind::Wall => m.pressure_search_radius,
+            Kind::Dummy => 0.0,
+        },
+        |i| {
+            if p.kind[i] == Kind::Fluid {
+                radius
+            } else {
+                0.0
             }
-            let near = grid.neighbours(i, &p.position[i], radius, buf);
+        },
+        |i, near| {
             let lap = laplacian_vector(i, &p.position, &p.velocity, near, &m.viscous);
             let u = p.velocity[i] + (lap * m.viscosity + m.gravity) * dt;
             (u, p.position[i] + u * dt)
-        })
-        .unzip();
+        },
+        &mut next[..p.n_owned],
+    );
+    (s.velocity, s.position) = next.into_par_iter().unzip();
 }

@@ -202,10 +202,9 @@ impl<const D: usize> std::fmt::Debug for Simulation<D> {
 }
 
 /// The neighbour lists and pair weights, kept from step to step so that their storage is
-/// reused, and the search's cell grid until the viscous term has walked it.
+/// reused, and the search's cell grid until the explicit part has walked it.
 struct Lists<const D: usize> {
-    /// The search's grid: the viscous term finds the fluid particles' neighbours at its
-    /// radius in it, so that their long lists are never stored.
+    /// The search's grid, until the explicit part's walk over it has filled the lists.
     grid: Option<Grid<D>>,
     /// At the pressure operators' radius (fluid and wall particles).
     short: NeighbourList,
@@ -385,7 +384,7 @@ impl<const D: usize> Simulation<D> {
         let stages = || -> Result<StepReport, StepErrorKind> {
             self.time_step(&mut s, dt_limit)?; // Δt: the Courant condition
             self.neighbour_search(&mut s)?; // one search serves every operator
-            self.explicit_part(&mut s)?; // (1) viscosity (Eq. 6) and gravity: u*, r*
+            self.explicit_part(&mut s)?; // (1) viscosity (Eq. 6) and gravity: u*, r*, and the lists
             self.refresh_halo(&mut s, Field::Motion); // the halo's u*, r*
             self.collisions(&mut s)?; // (2) close, approaching pairs bounce
             self.number_density(&mut s)?; // (3) n* (Eq. 3) at r*, and the free surface
@@ -445,42 +444,33 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// One neighbour search, on a grid for the largest radius plus a skin, serves every
-    /// operator: the pressure operators walk its short lists, the viscous term its grid.
-    ///
-    /// Fluid and wall particles get a short list (the pressure operators and the collisions),
-    /// dummy particles none: no operator is evaluated at them. The viscous term, evaluated at
-    /// the positions of the search, finds each fluid particle's neighbours in the grid as it
-    /// goes ([`explicit::predict`]): a stored long list would be the largest structure of a 3D
-    /// step, read once.
+    /// The cell grid of the step's one neighbour search, for the largest radius plus a skin.
+    /// The lists are made in the next stage's walk over it ([`explicit::predict`]): fluid and
+    /// wall particles get a short list (the pressure operators and the collisions), dummy
+    /// particles none, since no operator is evaluated at them; the viscous term reads the fluid
+    /// particles' long lists as they are found, never stored (they would be the largest
+    /// structure of a 3D step).
     fn neighbour_search(&mut self, _: &mut StepState<D>) -> Result<(), StepErrorKind> {
         let (m, p, lists, timers) = self.parts();
         lists.weights.clear();
         lists.grid = None;
         let found = timers
             .time(Phase::NeighbourSearch, || {
-                lists.short.rebuild(
-                    &p.position,
-                    p.n_owned,
-                    m.search_radius,
-                    |i| match p.kind[i] {
-                        Kind::Fluid | Kind::Wall => m.pressure_search_radius,
-                        Kind::Dummy => 0.0,
-                    },
-                    None,
-                )
+                Grid::new(&p.position, m.search_radius)
             })
             .map(|grid| lists.grid = Some(grid))
             .map_err(StepErrorKind::Neighbours);
         self.agreed(found)
     }
 
-    /// (1) The explicit part: viscosity (Eq. 6 at the velocity radius) and gravity. The grid
-    /// is dropped after it, before the PPE's matrix and preconditioner are made.
+    /// (1) The explicit part: viscosity (Eq. 6 at the velocity radius) and gravity, summed in
+    /// the walk over the search's grid that fills the short lists. The grid is dropped after
+    /// it, before the PPE's matrix and preconditioner are made.
     fn explicit_part(&mut self, s: &mut StepState<D>) -> Result<(), StepErrorKind> {
         let (m, p, lists, timers) = self.parts();
         let grid = lists.grid.take().expect("the search's grid");
-        timers.time(Phase::Explicit, || explicit::predict(p, &grid, m, s));
+        let short = &mut lists.short;
+        timers.time(Phase::Explicit, || explicit::predict(p, &grid, short, m, s));
         Ok(())
     }
 

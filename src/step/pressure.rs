@@ -528,7 +528,7 @@ mod tests {
         p.n_owned = p.len();
         let mut list = NeighbourList::default();
         let r = m.pressure_search_radius;
-        list.rebuild(&p.position, p.len(), r, |_| r, None).unwrap();
+        list.rebuild(&p.position, p.len(), r, |_| r).unwrap();
         let u_star = vec![m.gravity * dt; p.len()];
         let mut s = StepState::<2> {
             dt,
@@ -594,7 +594,7 @@ mod tests {
             p.n_owned = p.len();
             let mut list = NeighbourList::default();
             let re = m.pressure_search_radius;
-            list.rebuild(&p.position, 1, re, |_| re, None).unwrap();
+            list.rebuild(&p.position, 1, re, |_| re).unwrap();
             let mut w = PairValues::default();
             crate::model::operators::pair_weights(k, &p.position, &list, &mut w);
             let c = mirror_coefficient(0, &p.position, &list, &w, k.n0, m.l0);

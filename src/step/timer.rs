@@ -8,9 +8,10 @@ use std::time::Instant;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
-    /// Cell grid and neighbour lists.
+    /// The neighbour search's cell grid.
     NeighbourSearch,
-    /// Viscosity and gravity: u*, r*.
+    /// Viscosity and gravity, u* and r*, in the walk over the grid that also fills the
+    /// pressure operators' neighbour lists.
     Explicit,
     /// The collision model.
     Collision,
