@@ -9,9 +9,9 @@
 //! (PETSc is initialised once per process); then the size sweep (the paper's 2D geometry at
 //! about 2.5e3, 1e4, 1e5 and 1e6 particles, printed as a table of the cost per particle-step);
 //! then the scaling benchmark: the 2D and 3D cases under `mpirun -n 1` and `-n 2`, with CG and
-//! BoomerAMG and with block Jacobi over ICC, one thread per rank (`RAYON_NUM_THREADS=1`,
-//! `OMP_NUM_THREADS=1` for hypre), printing each stage's time on each rank, communication
-//! included.
+//! BoomerAMG and with block Jacobi over ICC, one thread per rank (`RAYON_NUM_THREADS=1`, and
+//! `OMP_NUM_THREADS=1` for any threaded library), printing each stage's time on each rank,
+//! communication included.
 //!
 //! `MPS_BENCH_CASES=spheric` runs SPHERIC test 2 (the MARIN dam break on a box, a case built
 //! from parts) at its own spacing; it is not among the defaults.
@@ -305,7 +305,8 @@ fn scaling_run(case: &str, solver: &str, n: &str) -> f64 {
         .env("MPS_BENCH_PETSC", solver)
         .env("MPS_BENCH_CASES", case)
         .env("RAYON_NUM_THREADS", "1")
-        // Debian's hypre is built with OpenMP: one thread per rank there too.
+        // Neither hypre nor PETSc calls OpenMP here (SuperLU_DIST does): one thread per rank
+        // for whatever a solver option brings in.
         .env("OMP_NUM_THREADS", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
