@@ -421,7 +421,13 @@ fn unanchored_rows<const D: usize>(
     }
     for r in 0..n {
         for &c in &a.col[a.row_ptr[r] as usize..a.row_ptr[r + 1] as usize] {
-            let (x, y) = (find(&mut parent, r), find(&mut parent, node(c)));
+            // The rows' pattern is symmetric (w_ij = w_ji): a pair of rows is joined once, from
+            // the lower; the diagonal joins nothing. A halo unknown appears in these rows only.
+            let v = node(c);
+            if v <= r {
+                continue;
+            }
+            let (x, y) = (find(&mut parent, r), find(&mut parent, v));
             if x != y {
                 parent[x.max(y)] = x.min(y);
             }
