@@ -220,13 +220,13 @@ impl NeighbourList {
                     let i = first + k;
                     let pi = positions[i];
                     let ri = radius_of(i).clamp(0.0, radius);
-                    let (r2, rv) = (ri * ri, visit_radius(i).min(radius));
+                    let rv = visit_radius(i).clamp(0.0, radius);
+                    let (r2, v2, mut b) = (ri * ri, rv * rv, 0);
                     // Without branches: whether a candidate is in is a coin toss the processor
-                    // cannot predict, so every candidate is written at the list's end and the
+                    // cannot predict, so every candidate is written at the lists' ends and each
                     // end moves on only for those in.
-                    if rv > 0.0 {
-                        let (v2, mut b) = (rv * rv, 0);
-                        g.for_each_run(&pi, rv.max(ri), |run| {
+                    if ri.max(rv) > 0.0 {
+                        g.for_each_run(&pi, ri.max(rv), |run| {
                             room(&mut list.indices, a + run.len());
                             room(near, b + run.len());
                             let (la, nb) = (&mut list.indices[..], &mut near[..]);
@@ -239,16 +239,9 @@ impl NeighbourList {
                                 b += ((d2 < v2) & other) as usize;
                             }
                         });
+                    }
+                    if rv > 0.0 {
                         *out = visit(i, &near[..b]);
-                    } else if ri > 0.0 {
-                        g.for_each_run(&pi, ri, |run| {
-                            room(&mut list.indices, a + run.len());
-                            let la = &mut list.indices[..];
-                            for (&j, pj) in g.sorted[run.clone()].iter().zip(&g.position[run]) {
-                                la[a] = j;
-                                a += (((pj - pi).norm_squared() < r2) & (j as usize != i)) as usize;
-                            }
-                        });
                     }
                     list.offsets.push(a as u32);
                 }
@@ -764,6 +757,7 @@ mod tests {
                     .collect();
                 assert_eq!(short.of(i), &cut[..], "particle {i}, short");
             }
+            assert!(long.total() > 10 * n && short.total() > n);
         }
     }
 
