@@ -437,6 +437,13 @@ fn povray_renders_a_png_of_the_requested_size() {
     let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
     let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
     assert_eq!((width, height), (w, h));
+    // POV-Ray's render date and time are dropped, so that a rerun writes the same bytes.
+    assert!(!bytes.windows(12).any(|b| b == b"Render Date:"));
+    assert!(!bytes.windows(4).any(|b| b == b"tIME"));
+    assert!(
+        bytes.windows(7).any(|b| b == b"POV-Ray"),
+        "the Software chunk stays"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -386,6 +386,14 @@ pub fn render_povray_using(
             stderr: tail.into_iter().rev().collect::<Vec<_>>().join("\n"),
         });
     }
+    // POV-Ray stamps the render's date and time into the image: without them the same scene
+    // gives the same bytes, so a rerun (`make demo`) leaves the tracked renders unchanged.
+    if let Some(clean) = std::fs::read(&tmp)
+        .ok()
+        .and_then(|b| without_render_date(&b))
+    {
+        std::fs::write(&tmp, clean).map_err(io)?;
+    }
     if std::fs::rename(&tmp, png).is_err() {
         // another file system: copy, then remove the temporary image
         let r = std::fs::copy(&tmp, png);
@@ -396,4 +404,51 @@ pub fn render_povray_using(
         })?;
     }
     Ok(())
+}
+
+/// The PNG `png` without the chunks that date it: its time of last change (`tIME`) and the
+/// text that carries a render date (POV-Ray's `Comment`: "Render Date: …", platform,
+/// compiler); `None` when it has neither or is not a PNG. Chunks are dropped whole, so no
+/// checksum changes.
+///
+/// ```
+/// use mps::surface::povray::without_render_date;
+/// let chunk = |kind: &[u8], data: &[u8]| {
+///     let mut c = (data.len() as u32).to_be_bytes().to_vec();
+///     c.extend_from_slice(kind);
+///     c.extend_from_slice(data);
+///     c.extend_from_slice(&[0; 4]); // the CRC, not checked here
+///     c
+/// };
+/// let signature = b"\x89PNG\r\n\x1a\n".to_vec();
+/// let (head, end) = (chunk(b"IHDR", &[0; 13]), chunk(b"IEND", b""));
+/// let dated = chunk(b"tEXt", b"Comment\0Render Date: 2026-12-25 13:52:57Z\n");
+/// let time = chunk(b"tIME", &[7, 234, 12, 25, 13, 52, 57]);
+/// let software = chunk(b"tEXt", b"Software\0POV-Ray 3.7");
+/// let png = [signature.clone(), head.clone(), time, software.clone(), dated, end.clone()].concat();
+/// let clean = [signature, head, software, end].concat();
+/// assert_eq!(without_render_date(&png), Some(clean.clone()));
+/// assert_eq!(without_render_date(&clean), None);
+/// assert_eq!(without_render_date(b"not a png"), None);
+/// ```
+pub fn without_render_date(png: &[u8]) -> Option<Vec<u8>> {
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    let body = png.strip_prefix(SIGNATURE)?;
+    let mut out = SIGNATURE.to_vec();
+    let (mut at, mut dropped) = (0, false);
+    while at < body.len() {
+        let len = u32::from_be_bytes(body.get(at..at + 4)?.try_into().ok()?) as usize;
+        let end = at.checked_add(12)?.checked_add(len)?;
+        let chunk = body.get(at..end)?;
+        let (kind, data) = (&chunk[4..8], &chunk[8..8 + len]);
+        let dated = kind == b"tIME"
+            || matches!(kind, b"tEXt" | b"iTXt") && data.windows(12).any(|w| w == b"Render Date:");
+        if dated {
+            dropped = true;
+        } else {
+            out.extend_from_slice(chunk);
+        }
+        at = end;
+    }
+    dropped.then_some(out)
 }
