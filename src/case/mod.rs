@@ -577,7 +577,9 @@ pub enum Method {
     /// no shifting, Koshizuka's collisions at 0.5 l0.
     #[default]
     Paper,
-    /// The recommended configuration (cases/README.md says why): see [`Method::defaults`].
+    /// The recommended configuration: the relaxed source, the scan's free surface in 2D (the
+    /// neighbour count in 3D), the sum form of the gradient, shifting at 300 a second and
+    /// collisions at 0.6 l0 (cases/README.md says why).
     Stabilised,
 }
 
