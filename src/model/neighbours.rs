@@ -15,7 +15,7 @@
 //! Speed: the particles' positions are copied in cell order, so that the cells along the last
 //! axis, consecutive in that order, are scanned as one contiguous run (5 runs in 2D, 25 in 3D);
 //! the lists are stored in chunks of consecutive query particles, each chunk filled by one task
-//! and kept from step to step ([`NeighbourList::rebuild`]), so a step allocates nothing once
+//! and kept from step to step ([`NeighbourList::fill`]), so a step allocates nothing once
 //! the lists have grown to their size.
 
 use crate::model::particles::VecD;
@@ -137,7 +137,7 @@ impl NeighbourList {
     }
 
     /// Rebuilds this list as [`NeighbourList::build_for`] would, reusing its storage (on an
-    /// error it is left empty), and returns the search's cell grid.
+    /// error it is left empty): a [`Grid`] and one [`NeighbourList::fill`] from it.
     ///
     /// ```
     /// use mps::model::neighbours::NeighbourList;
@@ -154,7 +154,7 @@ impl NeighbourList {
         n_query: usize,
         radius: f64,
         radius_of: impl Fn(usize) -> f64 + Sync,
-    ) -> Result<Grid<D>, NeighbourError> {
+    ) -> Result<(), NeighbourError> {
         let grid = Grid::new(positions, radius).inspect_err(|_| self.reset(0, radius))?;
         let mut none = vec![(); n_query];
         self.fill(
@@ -166,7 +166,7 @@ impl NeighbourList {
             |_, _| (),
             &mut none,
         );
-        Ok(grid)
+        Ok(())
     }
 
     /// Fills this list, reusing its storage, from `grid` (built from `positions`): for each of
@@ -731,7 +731,8 @@ mod tests {
         let key = |j: u32| (grid.linear(&grid.cell_coords(&pts[j as usize])), j);
         // Two rounds: the second reuses the first's storage and must give the same lists.
         for _ in 0..2 {
-            let search = long.rebuild(&pts, n - 7, radius, r_of).unwrap();
+            long.rebuild(&pts, n - 7, radius, r_of).unwrap();
+            let search = Grid::new(&pts, radius).unwrap();
             let mut visited = vec![Vec::new(); n - 7];
             short.fill(
                 &search,
